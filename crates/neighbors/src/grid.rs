@@ -1,0 +1,357 @@
+//! Grid geometry and the per-set bucket table built by counting sort.
+
+use crate::{distance2, first_non_finite, SearchError};
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Cell edge = radius × (1 + this). The margin absorbs the rounding of the cell assignment, so a
+/// pair closer than the radius in `f32` arithmetic always lies in adjacent cells.
+const CELL_MARGIN: f64 = 1e-4;
+
+/// A neighbour cell is skipped when the point's distance to it, in cell units, is at least this
+/// squared. Cells are `1 + CELL_MARGIN` radii wide, so this is (1 + 10⁻⁵)² radii²: a margin far
+/// above the `f32` rounding of the distance test, so no pair closer than the radius is skipped.
+const SKIP_THRESHOLD2: f32 =
+    ((1.0 + 1e-5) / (1.0 + CELL_MARGIN)) as f32 * ((1.0 + 1e-5) / (1.0 + CELL_MARGIN)) as f32;
+
+/// Largest number of cells along an axis (2⁵²): cell coordinates stay exact in `f64`.
+const MAX_CELLS_PER_AXIS: f64 = 4_503_599_627_370_496.0;
+
+/// The shared cell geometry of one update: origin at the bounding box's minimum corner.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct GridGeometry {
+    origin: [f64; 3],
+    inv_cell: f64,
+    /// Cells along x, y, z (each ≥ 1).
+    dims: [i64; 3],
+    /// `dims` multiplied out, if it fits in `u64`.
+    total_cells: Option<u64>,
+    /// The search radius squared (m²), in the `f32` the distance test uses.
+    radius2: f32,
+}
+
+impl GridGeometry {
+    /// The geometry enclosing all sets; fails on non-finite positions or an extent too large
+    /// for the radius.
+    pub(crate) fn enclosing(sets: &[&[Vec3]], radius: f32) -> Result<Self, SearchError> {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for (set, positions) in sets.iter().enumerate() {
+            if let Some(index) = first_non_finite(positions) {
+                return Err(SearchError::NonFinitePosition {
+                    set,
+                    index,
+                    position: positions[index].to_array(),
+                });
+            }
+            let (l, h) = positions
+                .par_iter()
+                .fold(
+                    || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                    |(l, h), &p| (l.min(p), h.max(p)),
+                )
+                .reduce(
+                    || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                    |a, b| (a.0.min(b.0), a.1.max(b.1)),
+                );
+            lo = lo.min(l);
+            hi = hi.max(h);
+        }
+        if lo.x > hi.x {
+            // No particles at all.
+            lo = Vec3::ZERO;
+            hi = Vec3::ZERO;
+        }
+        let cell = f64::from(radius) * (1.0 + CELL_MARGIN);
+        let inv_cell = 1.0 / cell;
+        let mut dims = [1i64; 3];
+        let mut total: Option<u64> = Some(1);
+        for k in 0..3 {
+            let extent = f64::from(hi[k]) - f64::from(lo[k]);
+            let cells = (extent * inv_cell).floor() + 1.0;
+            if cells >= MAX_CELLS_PER_AXIS {
+                return Err(SearchError::DomainTooLarge { extent, radius });
+            }
+            dims[k] = cells as i64;
+            total = total.and_then(|t| t.checked_mul(dims[k] as u64));
+        }
+        Ok(Self {
+            origin: [f64::from(lo.x), f64::from(lo.y), f64::from(lo.z)],
+            inv_cell,
+            dims,
+            total_cells: total,
+            radius2: radius * radius,
+        })
+    }
+
+    /// Integer cell coordinates of a point and its position inside the cell, in `[0, 1)³`.
+    #[inline(always)]
+    pub(crate) fn locate(&self, p: Vec3) -> ([i64; 3], [f32; 3]) {
+        let u = [
+            (f64::from(p.x) - self.origin[0]) * self.inv_cell,
+            (f64::from(p.y) - self.origin[1]) * self.inv_cell,
+            (f64::from(p.z) - self.origin[2]) * self.inv_cell,
+        ];
+        let c = [u[0].floor(), u[1].floor(), u[2].floor()];
+        (
+            [c[0] as i64, c[1] as i64, c[2] as i64],
+            [
+                (u[0] - c[0]) as f32,
+                (u[1] - c[1]) as f32,
+                (u[2] - c[2]) as f32,
+            ],
+        )
+    }
+
+    /// Integer cell coordinates of a point.
+    #[inline(always)]
+    pub(crate) fn cell_of(&self, p: Vec3) -> [i64; 3] {
+        [
+            ((f64::from(p.x) - self.origin[0]) * self.inv_cell).floor() as i64,
+            ((f64::from(p.y) - self.origin[1]) * self.inv_cell).floor() as i64,
+            ((f64::from(p.z) - self.origin[2]) * self.inv_cell).floor() as i64,
+        ]
+    }
+}
+
+/// How a set maps cells to buckets.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+enum Mode {
+    /// One bucket per cell of the bounding box, x fastest (bucket = linear cell index).
+    #[default]
+    Dense,
+    /// Cells folded into a power-of-two table by a spatial hash (sparse clouds).
+    Hashed { mask: u64 },
+}
+
+/// A set's particles sorted by bucket, with bucket start offsets.
+#[derive(Debug, Default)]
+pub(crate) struct BucketTable {
+    mode: Mode,
+    /// `starts[b]..starts[b + 1]` is bucket `b` in the sorted arrays.
+    starts: Vec<u32>,
+    sorted_index: Vec<u32>,
+    sorted_pos: Vec<Vec3>,
+    buckets: Vec<u32>,
+}
+
+/// Per-task memo of the bucket ranges around the last queried cell.
+#[derive(Debug, Default)]
+pub(crate) struct QueryScratch {
+    /// The cell whose ranges are memoised (hashed mode only).
+    cell: Option<[i64; 3]>,
+    ranges: [(u32, u32); 27],
+    len: usize,
+}
+
+impl QueryScratch {
+    #[inline]
+    fn push(&mut self, start: u32, end: u32) {
+        if start >= end {
+            return;
+        }
+        if self.len > 0 && self.ranges[self.len - 1].1 == start {
+            self.ranges[self.len - 1].1 = end;
+        } else {
+            self.ranges[self.len] = (start, end);
+            self.len += 1;
+        }
+    }
+}
+
+#[inline(always)]
+fn spatial_hash(c: [i64; 3]) -> u64 {
+    (c[0] as u64).wrapping_mul(73_856_093)
+        ^ (c[1] as u64).wrapping_mul(19_349_663)
+        ^ (c[2] as u64).wrapping_mul(83_492_791)
+}
+
+#[inline(always)]
+fn bucket_of(mode: Mode, g: &GridGeometry, c: [i64; 3]) -> u32 {
+    match mode {
+        Mode::Dense => ((c[2] * g.dims[1] + c[1]) * g.dims[0] + c[0]) as u32,
+        Mode::Hashed { mask } => (spatial_hash(c) & mask) as u32,
+    }
+}
+
+/// Largest hashed table: bucket numbers must fit in `u32`.
+const MAX_HASHED_TABLE: usize = 1 << 31;
+
+impl BucketTable {
+    /// Original indices in bucket order (the cell-order permutation, new → old).
+    pub(crate) fn sorted_indices(&self) -> &[u32] {
+        &self.sorted_index
+    }
+
+    #[inline(always)]
+    fn bucket_of(&self, g: &GridGeometry, c: [i64; 3]) -> u32 {
+        bucket_of(self.mode, g, c)
+    }
+
+    /// Bins `positions` (already checked finite and inside `g`) by counting sort.
+    pub(crate) fn rebuild(&mut self, g: &GridGeometry, positions: &[Vec3]) {
+        let n = positions.len();
+        let dense_limit = (4 * n as u64 + 4096).min(u64::from(u32::MAX) - 1);
+        self.mode = match g.total_cells {
+            Some(total) if total <= dense_limit => Mode::Dense,
+            _ => {
+                let size = (2 * n).max(1024).next_power_of_two().min(MAX_HASHED_TABLE);
+                Mode::Hashed {
+                    mask: size as u64 - 1,
+                }
+            }
+        };
+        let table_len = match self.mode {
+            Mode::Dense => g.total_cells.unwrap_or(1) as usize,
+            Mode::Hashed { mask } => mask as usize + 1,
+        };
+        self.buckets.resize(n, 0);
+        let mode = self.mode;
+        let mut buckets = std::mem::take(&mut self.buckets);
+        buckets
+            .par_iter_mut()
+            .zip(positions.par_iter())
+            .for_each(|(b, &p)| *b = bucket_of(mode, g, g.cell_of(p)));
+
+        // Counting sort, stable: counts, inclusive prefix sum (= bucket ends), then a reverse
+        // scatter that decrements each end down to the bucket's start.
+        self.starts.clear();
+        self.starts.resize(table_len + 1, 0);
+        for &b in &buckets {
+            self.starts[b as usize] += 1;
+        }
+        let mut running = 0u32;
+        for s in self.starts.iter_mut() {
+            running += *s;
+            *s = running;
+        }
+        self.sorted_index.resize(n, 0);
+        self.sorted_pos.resize(n, Vec3::ZERO);
+        for i in (0..n).rev() {
+            let b = buckets[i] as usize;
+            self.starts[b] -= 1;
+            let slot = self.starts[b] as usize;
+            self.sorted_index[slot] = i as u32;
+            self.sorted_pos[slot] = positions[i];
+        }
+        self.starts[table_len] = n as u32;
+        self.buckets = buckets;
+    }
+
+    /// Dense mode: the bucket ranges of the neighbour cells that the sphere of one radius
+    /// around a point at fraction `f` of cell `c` can reach. Cells of a row in x are adjacent in
+    /// bucket order, so each of the up to nine rows is one range.
+    fn fill_dense_ranges(
+        &self,
+        g: &GridGeometry,
+        c: [i64; 3],
+        f: [f32; 3],
+        scratch: &mut QueryScratch,
+    ) {
+        scratch.len = 0;
+        // Squared gap, in cell units, from the point to the cell at offset -1, 0, +1 per axis.
+        let gap2 = |k: usize| {
+            let lo = f[k];
+            let hi = 1.0 - f[k];
+            [lo * lo, 0.0, hi * hi]
+        };
+        let (gx, gy, gz) = (gap2(0), gap2(1), gap2(2));
+        for dz in -1i64..=1 {
+            let z = c[2] + dz;
+            if z < 0 || z >= g.dims[2] {
+                continue;
+            }
+            for dy in -1i64..=1 {
+                let y = c[1] + dy;
+                let gyz = gz[(dz + 1) as usize] + gy[(dy + 1) as usize];
+                if y < 0 || y >= g.dims[1] || gyz >= SKIP_THRESHOLD2 {
+                    continue;
+                }
+                let x0 = if c[0] > 0 && gyz + gx[0] < SKIP_THRESHOLD2 {
+                    c[0] - 1
+                } else {
+                    c[0]
+                };
+                let x1 = if c[0] + 1 < g.dims[0] && gyz + gx[2] < SKIP_THRESHOLD2 {
+                    c[0] + 1
+                } else {
+                    c[0]
+                };
+                let row = (z * g.dims[1] + y) * g.dims[0];
+                let start = self.starts[(row + x0) as usize];
+                let end = self.starts[(row + x1 + 1) as usize];
+                scratch.push(start, end);
+            }
+        }
+    }
+
+    /// Hashed mode: the deduplicated buckets of all 27 cells around `c`.
+    fn fill_hashed_ranges(&self, g: &GridGeometry, c: [i64; 3], scratch: &mut QueryScratch) {
+        scratch.len = 0;
+        let mut buckets = [0u32; 27];
+        let mut k = 0;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    buckets[k] = self.bucket_of(g, [c[0] + dx, c[1] + dy, c[2] + dz]);
+                    k += 1;
+                }
+            }
+        }
+        buckets.sort_unstable();
+        let mut last = None;
+        for &b in &buckets {
+            if last == Some(b) {
+                continue;
+            }
+            last = Some(b);
+            let b = b as usize;
+            scratch.push(self.starts[b], self.starts[b + 1]);
+        }
+    }
+
+    /// Appends the original indices of this set's particles with `|p − q|² < radius²` to
+    /// `out[*used..]`, advancing `used` (bucket order; ascending when the set is stored in cell
+    /// order), except particle `skip` (the query itself in a self-search, else `u32::MAX`). `out` is grown as needed; entries past `used` are scratch. The append is
+    /// branch-free: every candidate is written and the cursor advances only for hits.
+    #[inline]
+    pub(crate) fn gather(
+        &self,
+        g: &GridGeometry,
+        p: Vec3,
+        skip: u32,
+        scratch: &mut QueryScratch,
+        out: &mut Vec<u32>,
+        used: &mut usize,
+    ) {
+        let (c, f) = g.locate(p);
+        match self.mode {
+            Mode::Dense => self.fill_dense_ranges(g, c, f, scratch),
+            Mode::Hashed { .. } => {
+                if scratch.cell != Some(c) {
+                    self.fill_hashed_ranges(g, c, scratch);
+                    scratch.cell = Some(c);
+                }
+            }
+        }
+        let candidates: usize = scratch.ranges[..scratch.len]
+            .iter()
+            .map(|&(s, e)| (e - s) as usize)
+            .sum();
+        if out.len() < *used + candidates {
+            out.resize(2 * (*used + candidates), 0);
+        }
+        let radius2 = g.radius2;
+        let mut write = *used;
+        for &(start, end) in &scratch.ranges[..scratch.len] {
+            let (start, end) = (start as usize, end as usize);
+            let candidates = &self.sorted_pos[start..end];
+            let ids = &self.sorted_index[start..end];
+            for (q, &j) in candidates.iter().zip(ids) {
+                out[write] = j;
+                write += usize::from((distance2(p, *q) < radius2) & (j != skip));
+            }
+        }
+        *used = write;
+    }
+}

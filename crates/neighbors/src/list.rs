@@ -1,0 +1,96 @@
+//! CSR neighbour lists.
+
+use crate::{ChunkBuffer, CHUNK};
+
+/// Neighbour lists in compressed-sparse-row form: the neighbours of query particle `i` are
+/// `indices[offsets[i]..offsets[i + 1]]`, ascending, as indices into the target set.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct NeighborList {
+    offsets: Vec<usize>,
+    indices: Vec<u32>,
+}
+
+impl NeighborList {
+    /// Builds a list from CSR arrays (used by the brute-force oracle and tests).
+    pub(crate) fn from_rows(rows: Vec<Vec<u32>>) -> Self {
+        let mut offsets = Vec::with_capacity(rows.len() + 1);
+        offsets.push(0);
+        let mut indices = Vec::new();
+        for row in rows {
+            indices.extend_from_slice(&row);
+            offsets.push(indices.len());
+        }
+        Self { offsets, indices }
+    }
+
+    /// Number of query particles.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// True when there are no query particles.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Neighbours of query particle `i` (empty if `i` is out of range).
+    #[inline]
+    pub fn neighbors(&self, i: usize) -> &[u32] {
+        match (self.offsets.get(i), self.offsets.get(i + 1)) {
+            (Some(&s), Some(&e)) => &self.indices[s..e],
+            _ => &[],
+        }
+    }
+
+    /// The CSR offsets (`len() + 1` entries, starting at 0).
+    pub fn offsets(&self) -> &[usize] {
+        &self.offsets
+    }
+
+    /// The CSR indices, all rows concatenated.
+    pub fn indices(&self) -> &[u32] {
+        &self.indices
+    }
+
+    /// Total number of (query, neighbour) pairs.
+    pub fn pair_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Concatenates per-chunk results into CSR, reusing this list's buffers.
+    pub(crate) fn assemble(&mut self, chunks: &[ChunkBuffer], n: usize) {
+        self.offsets.clear();
+        self.offsets.reserve(n + 1);
+        self.offsets.push(0);
+        let mut running = 0usize;
+        for chunk in chunks {
+            for &c in &chunk.counts {
+                running += c as usize;
+                self.offsets.push(running);
+            }
+        }
+        self.indices.resize(running, 0);
+        copy_chunks(&mut self.indices, chunks, &self.offsets, 0);
+    }
+}
+
+/// Copies `chunks` (the first of which is chunk number `first`) into `dst`, splitting the work
+/// recursively with `rayon::join` so the copy runs in parallel without any allocation.
+fn copy_chunks(dst: &mut [u32], chunks: &[ChunkBuffer], offsets: &[usize], first: usize) {
+    if chunks.len() <= 8 {
+        let mut at = 0;
+        for chunk in chunks {
+            dst[at..at + chunk.used].copy_from_slice(&chunk.indices[..chunk.used]);
+            at += chunk.used;
+        }
+        return;
+    }
+    let mid = chunks.len() / 2;
+    let split = offsets[(first + mid) * CHUNK] - offsets[first * CHUNK];
+    let (left, right) = dst.split_at_mut(split);
+    let (left_chunks, right_chunks) = chunks.split_at(mid);
+    rayon::join(
+        || copy_chunks(left, left_chunks, offsets, first),
+        || copy_chunks(right, right_chunks, offsets, first + mid),
+    );
+}

@@ -1,0 +1,277 @@
+//! The grid search against the brute-force oracle, and the robustness cases.
+
+use super::*;
+use proptest::prelude::*;
+
+/// Runs the grid search on `sets` with every set searching every set and `filters` applied,
+/// and compares each list with the brute-force oracle.
+fn check_against_oracle(
+    sets: &[Vec<Vec3>],
+    radius: f32,
+    filters: &[Option<PairFilter>],
+) -> Result<(), TestCaseError> {
+    let mut search = NeighborSearch::new(radius).unwrap();
+    let ids: Vec<SetId> = sets.iter().map(|_| search.add_set()).collect();
+    for &id in &ids {
+        search.enable_search(id, &ids).unwrap();
+    }
+    for (&id, f) in ids.iter().zip(filters) {
+        search.set_pair_filter(id, f.clone()).unwrap();
+    }
+    let slices: Vec<&[Vec3]> = sets.iter().map(|s| s.as_slice()).collect();
+    search.update(&slices).unwrap();
+    for (q, &qid) in ids.iter().enumerate() {
+        for (t, &tid) in ids.iter().enumerate() {
+            let filter = if q == t { filters[q].as_ref() } else { None };
+            let expected = brute_force(&sets[q], &sets[t], radius, q == t, filter).unwrap();
+            let got = search.neighbors(qid, tid).unwrap();
+            prop_assert_eq!(got, &expected, "sets ({}, {})", q, t);
+        }
+    }
+    Ok(())
+}
+
+/// A cloud mixing uniform points, coincident duplicates and points snapped to cell faces.
+fn cloud(max_len: usize, extent: f32, radius: f32) -> impl Strategy<Value = Vec<Vec3>> {
+    let point = prop_oneof![
+        4 => (0.0..extent, 0.0..extent, 0.0..extent).prop_map(|(x, y, z)| Vec3::new(x, y, z)),
+        1 => (0u32..8, 0u32..8, 0u32..8).prop_map(move |(x, y, z)| {
+            // Exactly on multiples of the radius (cell faces) and at distance exactly `radius`.
+            Vec3::new(x as f32 * radius, y as f32 * radius, z as f32 * radius)
+        }),
+    ];
+    proptest::collection::vec(point, 0..max_len).prop_flat_map(|pts| {
+        let n = pts.len();
+        // Duplicate some points to make coincident pairs.
+        proptest::collection::vec(0..n.max(1), 0..(n / 4 + 1)).prop_map(move |dups| {
+            let mut pts = pts.clone();
+            if !pts.is_empty() {
+                for d in dups {
+                    pts.push(pts[d]);
+                }
+            }
+            pts
+        })
+    })
+}
+
+fn random_filter(n: usize, seed: u64) -> Option<PairFilter> {
+    if n < 2 {
+        return None;
+    }
+    // Deterministic pseudo-random pairs, biased to nearby indices like springs of a lattice.
+    let mut state = seed | 1;
+    let mut pairs = Vec::new();
+    for _ in 0..(2 * n) {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let i = (state % n as u64) as u32;
+        let j = ((u64::from(i) + 1 + (state >> 32) % 8) % n as u64) as u32;
+        pairs.push((i, j));
+    }
+    Some(PairFilter::from_pairs(n, &pairs).unwrap())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn grid_matches_brute_force_one_set(points in cloud(300, 1.0, 0.1), radius in 0.02f32..0.3) {
+        check_against_oracle(&[points], radius, &[None])?;
+    }
+
+    #[test]
+    fn grid_matches_brute_force_three_sets_with_filter(
+        fluid in cloud(200, 1.0, 0.1),
+        body in cloud(100, 1.0, 0.1),
+        wall in cloud(100, 1.0, 0.1),
+        seed in any::<u64>(),
+    ) {
+        let filter = random_filter(body.len(), seed);
+        check_against_oracle(&[fluid, body, wall], 0.1, &[None, filter, None])?;
+    }
+
+    #[test]
+    fn grid_matches_brute_force_sparse_huge_box(
+        points in proptest::collection::vec(
+            (-1e6f32..1e6, -1e6f32..1e6, -1e6f32..1e6).prop_map(|(x, y, z)| Vec3::new(x, y, z)),
+            0..200,
+        ),
+        clustered in cloud(100, 3.0, 1.0),
+    ) {
+        // Far-apart points plus a dense cluster: the bounding box holds ~10^18 cells of 1 m.
+        let mut all = points;
+        all.extend(clustered);
+        check_against_oracle(&[all], 1.0, &[None])?;
+    }
+
+    #[test]
+    fn filtered_pairs_never_appear_and_nothing_else_is_lost(
+        points in cloud(200, 0.5, 0.1), seed in any::<u64>()
+    ) {
+        let filter = random_filter(points.len(), seed);
+        let mut search = NeighborSearch::new(0.1).unwrap();
+        let s = search.add_set();
+        search.enable_search(s, &[s]).unwrap();
+        search.set_pair_filter(s, filter.clone()).unwrap();
+        search.update(&[&points]).unwrap();
+        let unfiltered = brute_force(&points, &points, 0.1, true, None).unwrap();
+        let list = search.neighbors(s, s).unwrap();
+        for i in 0..points.len() {
+            let got = list.neighbors(i);
+            for &j in unfiltered.neighbors(i) {
+                let excluded = filter.as_ref().is_some_and(|f| f.contains(i as u32, j));
+                prop_assert_eq!(got.contains(&j), !excluded, "pair ({}, {})", i, j);
+            }
+            prop_assert!(got.windows(2).all(|w| w[0] < w[1]), "not ascending");
+        }
+    }
+
+    #[test]
+    fn one_and_two_threads_give_identical_lists(points in cloud(3000, 1.0, 0.05)) {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut search = NeighborSearch::new(0.05).unwrap();
+                let s = search.add_set();
+                search.enable_search(s, &[s]).unwrap();
+                search.update(&[&points]).unwrap();
+                search.neighbors(s, s).unwrap().clone()
+            })
+        };
+        prop_assert_eq!(run(1), run(2));
+    }
+
+    #[test]
+    fn cell_order_permutation_keeps_neighbour_sets(points in cloud(300, 1.0, 0.1)) {
+        let mut search = NeighborSearch::new(0.1).unwrap();
+        let s = search.add_set();
+        search.enable_search(s, &[s]).unwrap();
+        search.update(&[&points]).unwrap();
+        let before = search.neighbors(s, s).unwrap().clone();
+        let perm = search.cell_order(s).unwrap();
+        let mut reordered = points.clone();
+        let mut ids: Vec<u32> = (0..points.len() as u32).collect();
+        perm.apply_all(&mut [&mut reordered, &mut ids]).unwrap();
+        search.update(&[&reordered]).unwrap();
+        let after = search.neighbors(s, s).unwrap();
+        for new_i in 0..points.len() {
+            let old_i = ids[new_i] as usize;
+            let mut mapped: Vec<u32> = after.neighbors(new_i).iter().map(|&j| ids[j as usize]).collect();
+            mapped.sort_unstable();
+            prop_assert_eq!(mapped.as_slice(), before.neighbors(old_i));
+        }
+        // Morton order is a valid permutation too.
+        let morton = Permutation::morton(&points, 0.1).unwrap();
+        prop_assert_eq!(morton.len(), points.len());
+    }
+}
+
+#[test]
+fn empty_and_single_particle_sets() {
+    let mut search = NeighborSearch::new(0.1).unwrap();
+    let empty = search.add_set();
+    let single = search.add_set();
+    search.enable_search(empty, &[empty, single]).unwrap();
+    search.enable_search(single, &[empty, single]).unwrap();
+    search.update(&[&[], &[Vec3::new(0.3, 0.2, 0.1)]]).unwrap();
+    assert!(search.neighbors(empty, single).unwrap().is_empty());
+    assert_eq!(search.neighbors(single, empty).unwrap().len(), 1);
+    assert!(search
+        .neighbors(single, single)
+        .unwrap()
+        .neighbors(0)
+        .is_empty());
+    // All sets empty.
+    search.update(&[&[], &[]]).unwrap();
+    assert_eq!(search.neighbors(single, single).unwrap().len(), 0);
+}
+
+#[test]
+fn non_finite_positions_are_a_clear_error() {
+    for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        let mut search = NeighborSearch::new(0.1).unwrap();
+        let a = search.add_set();
+        let b = search.add_set();
+        search.enable_search(a, &[a, b]).unwrap();
+        let good = vec![Vec3::ZERO; 5];
+        let mut broken = vec![Vec3::ONE; 5];
+        broken[3].y = bad;
+        let err = search.update(&[&good, &broken]).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                SearchError::NonFinitePosition {
+                    set: 1,
+                    index: 3,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(
+            search.neighbors(a, a).is_err(),
+            "stale lists must not be served"
+        );
+    }
+}
+
+#[test]
+fn bad_arguments_are_errors() {
+    assert!(NeighborSearch::new(0.0).is_err());
+    assert!(NeighborSearch::new(f32::NAN).is_err());
+    let mut search = NeighborSearch::new(1.0).unwrap();
+    let a = search.add_set();
+    assert_eq!(
+        search.update(&[]),
+        Err(SearchError::SetCountMismatch {
+            expected: 1,
+            found: 0
+        })
+    );
+    assert!(search.enable_search(a, &[SetId(7)]).is_err());
+    search
+        .set_pair_filter(a, Some(PairFilter::from_pairs(3, &[(0, 1)]).unwrap()))
+        .unwrap();
+    assert!(matches!(
+        search.update(&[&[Vec3::ZERO; 2]]),
+        Err(SearchError::SizeMismatch { .. })
+    ));
+    assert!(PairFilter::from_pairs(2, &[(0, 2)]).is_err());
+    assert!(PairFilter::from_csr(&[0, 2], &[1]).is_err());
+    assert!(Permutation::from_new_to_old(vec![0, 0]).is_err());
+    let p = Permutation::from_new_to_old(vec![1, 0]).unwrap();
+    let mut short = vec![1.0f32];
+    let mut ok = vec![1.0f32, 2.0];
+    assert!(p.apply_all(&mut [&mut ok, &mut short]).is_err());
+    assert_eq!(ok, vec![1.0, 2.0], "nothing changed on error");
+}
+
+#[test]
+fn tiny_radius_over_large_extent_is_a_clear_error() {
+    let mut search = NeighborSearch::new(1e-30).unwrap();
+    let a = search.add_set();
+    search.enable_search(a, &[a]).unwrap();
+    let err = search
+        .update(&[&[Vec3::ZERO, Vec3::splat(1e30)]])
+        .unwrap_err();
+    assert!(matches!(err, SearchError::DomainTooLarge { .. }), "{err}");
+}
+
+#[test]
+fn pair_filter_from_csr_is_symmetric() {
+    // One-directional adjacency 0 → 1, 1 → 2.
+    let f = PairFilter::from_csr(&[0, 1, 2, 2], &[1, 2]).unwrap();
+    assert!(f.contains(1, 0) && f.contains(2, 1) && !f.contains(0, 2));
+    assert_eq!(f.pair_count(), 2);
+}
+
+#[test]
+fn remap_indices_follows_the_permutation() {
+    let p = Permutation::from_new_to_old(vec![2, 0, 1]).unwrap();
+    let mut springs = vec![0u32, 2];
+    p.remap_indices(&mut springs).unwrap();
+    assert_eq!(springs, vec![1, 0]);
+    assert!(p.remap_indices(&mut [5]).is_err());
+}
