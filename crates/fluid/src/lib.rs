@@ -1,14 +1,140 @@
-//! Weakly compressible SPH fluid for springsph (Müller et al. 2003; paper eqs. 1–5).
+//! Weakly compressible SPH fluid for springsph (Müller, Charypar & Gross 2003; paper eqs. 1–5).
 //!
-//! This crate will hold the SoA fluid state and the WCSPH step (density by poly6 summation,
-//! state equation, symmetric spiky pressure force, viscosity Laplacian, boundary particles after
-//! Akinci et al. 2012, CFL time step). It builds on `springsph-kernels` and
-//! `springsph-neighbors`; see `ARCHITECTURE.md`.
+//! - [`FluidState`]: the structure-of-arrays particle state (positions, velocities, masses,
+//!   densities, pressures, accelerations, per-particle rest densities, stable ids).
+//! - [`Boundary`]: static wall particles after Akinci et al. 2012, each with a volume from its
+//!   wall neighbours; [`sampling`] makes box tanks, box obstacles and fluid blocks.
+//! - [`FluidSolver`]: one WCSPH step = neighbour search, density by poly6 summation (eq. 3),
+//!   state equation (eq. 4, or Tait), symmetric spiky pressure force (eq. 5), viscosity by the
+//!   viscosity-kernel Laplacian, gravity, symplectic Euler, with a CFL/force/viscosity time step
+//!   or a fixed one. One parallel pass per quantity over the CSR neighbour lists; no atomics and
+//!   no allocation per step (buffers are reused).
 //!
+//! Determinism: every per-particle quantity is a gather over its ascending neighbour list, and
+//! the only reductions that feed back into the state (max speed, max acceleration for the time
+//! step) are maxima, which do not depend on order; so a run is bit-identical for any thread
+//! count. Diagnostic sums use fixed chunks ([`deterministic_sum`]).
+//!
+//! # Example: a small block of water settling in a closed box
 //! ```
-//! // The fluid crate is not yet filled; its dependencies already are:
-//! assert_eq!(springsph_fluid::CRATE, "springsph-fluid");
+//! use glam::Vec3;
+//! use springsph_fluid::{sampling, Boundary, FluidParams, FluidSolver, FluidState};
+//!
+//! let params = FluidParams::water(0.02); // 2 cm particle spacing
+//! let d = params.particle_spacing;
+//! let block = sampling::block(Vec3::ZERO, Vec3::new(0.1, 0.1, 0.1), d)?;
+//! let mass = sampling::lattice_mass(&params)?;
+//! let fluid = FluidState::new(block, mass, params.rest_density)?;
+//! let walls = sampling::box_tank(Vec3::ZERO, Vec3::new(0.1, 0.2, 0.1), d, 2, false)?;
+//! let boundary = Boundary::new(walls, params.support_radius)?;
+//! let mut solver = FluidSolver::new(params, fluid, boundary)?;
+//! for _ in 0..20 {
+//!     solver.step()?;
+//! }
+//! assert!(solver.time() > 0.0);
+//! assert!(solver.state().positions().iter().all(|p| p.y > 0.0));
+//! # Ok::<(), springsph_fluid::FluidError>(())
 //! ```
 
-/// The crate's name, for diagnostics.
-pub const CRATE: &str = "springsph-fluid";
+mod boundary;
+mod params;
+pub mod sampling;
+mod solver;
+mod state;
+
+pub use boundary::Boundary;
+pub use params::{EquationOfState, FluidParams, TimeStepPolicy};
+pub use solver::{FluidDiagnostics, FluidSolver, StepLimit, StepReport};
+pub use state::FluidState;
+
+use rayon::prelude::*;
+use springsph_kernels::KernelError;
+use springsph_neighbors::SearchError;
+
+/// Errors of the fluid crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FluidError {
+    /// A parameter outside its valid range.
+    #[error("invalid parameter `{name}` = {value}: {rule}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
+    /// SoA arrays of different lengths.
+    #[error("array `{name}` has {found} entries, expected {expected}")]
+    LengthMismatch {
+        /// Which array.
+        name: &'static str,
+        /// The expected length.
+        expected: usize,
+        /// The length found.
+        found: usize,
+    },
+    /// A non-finite value appeared: the simulation blew up.
+    #[error(
+        "non-finite {quantity} of fluid particle {index} (id {id}) at step {step}, t = {time} s"
+    )]
+    Diverged {
+        /// Which quantity.
+        quantity: &'static str,
+        /// Index of the particle.
+        index: usize,
+        /// Its stable id.
+        id: u32,
+        /// The step number.
+        step: u64,
+        /// Simulated time (s).
+        time: f64,
+    },
+    /// From the neighbour search.
+    #[error(transparent)]
+    Search(#[from] SearchError),
+    /// From the kernels.
+    #[error(transparent)]
+    Kernel(#[from] KernelError),
+}
+
+/// Sum of `f(i)` for `i` in `0..n` in `f64`, over fixed chunks in parallel and then in chunk
+/// order: the same result for any thread count.
+pub fn deterministic_sum<F>(n: usize, f: F) -> f64
+where
+    F: Fn(usize) -> f64 + Sync,
+{
+    const CHUNK: usize = 4096;
+    let partial: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
+        .collect();
+    partial.into_iter().sum()
+}
+
+pub(crate) fn check_positive(name: &'static str, value: f32) -> Result<(), FluidError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(FluidError::InvalidParameter {
+            name,
+            value: f64::from(value),
+            rule: "must be finite and > 0",
+        })
+    }
+}
+
+pub(crate) fn check_non_negative(name: &'static str, value: f32) -> Result<(), FluidError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(FluidError::InvalidParameter {
+            name,
+            value: f64::from(value),
+            rule: "must be finite and >= 0",
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,145 @@
+//! Fluid parameters.
+
+use crate::{check_non_negative, check_positive, FluidError};
+use glam::Vec3;
+
+/// The state equation `p(ρ)` with per-particle rest density `ρ0_i`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum EquationOfState {
+    /// The paper's eq. 4, `p = k (ρ − ρ0_i)` with `k = c²` (c the sound speed).
+    Linear,
+    /// Tait, `p = B ((ρ/ρ0_i)^7 − 1)` with `B = ρ0_i c² / 7`.
+    Tait,
+}
+
+/// How the time step is chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "kebab-case", deny_unknown_fields)
+)]
+pub enum TimeStepPolicy {
+    /// Always this step (s).
+    Fixed {
+        /// The time step (s).
+        dt: f32,
+    },
+    /// The smallest of the CFL condition `cfl · d / (c + v_max)` (d the particle spacing), the
+    /// force condition `0.25 √(d / a_max)` and the viscous condition `0.125 d² ρ0 / μ`,
+    /// clamped to `[min_dt, max_dt]`.
+    Adaptive {
+        /// CFL number, typically 0.2–0.5.
+        cfl: f32,
+        /// Lower bound (s).
+        min_dt: f32,
+        /// Upper bound (s).
+        max_dt: f32,
+    },
+}
+
+/// Parameters of the WCSPH fluid. All SI.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct FluidParams {
+    /// Initial particle spacing `d` (m): sets the mass and the CFL length.
+    pub particle_spacing: f32,
+    /// Kernel support radius `h` (m), usually 2 d.
+    pub support_radius: f32,
+    /// Rest density `ρ0` (kg/m³) of new particles.
+    pub rest_density: f32,
+    /// Numerical sound speed `c` (m/s); about ten times the largest flow speed keeps density
+    /// errors near 1 %.
+    pub sound_speed: f32,
+    /// The state equation.
+    pub equation_of_state: EquationOfState,
+    /// Clamp negative pressures to zero (no tension at the free surface).
+    pub clamp_negative_pressure: bool,
+    /// Dynamic viscosity `μ` (Pa·s) of the Müller viscosity force between fluid particles.
+    pub viscosity: f32,
+    /// Dynamic viscosity (Pa·s) between fluid and wall particles: 0 is a free-slip wall.
+    pub boundary_viscosity: f32,
+    /// Gravity (m/s²).
+    pub gravity: [f32; 3],
+    /// Time-step policy.
+    pub time_step: TimeStepPolicy,
+    /// Reorder particles into grid-cell order every this many steps (0: never).
+    pub reorder_interval: u32,
+}
+
+impl FluidParams {
+    /// Water-like defaults for spacing `d`: `h = 2d`, `ρ0 = 1000`, `c = 25 m/s`, linear state
+    /// equation with negative-pressure clamp, `μ = 0.01 Pa·s`, free-slip walls, gravity −9.81 y,
+    /// adaptive step with CFL 0.4 in `[10⁻⁶, 10⁻³]` s.
+    pub fn water(particle_spacing: f32) -> Self {
+        Self {
+            particle_spacing,
+            support_radius: 2.0 * particle_spacing,
+            rest_density: 1000.0,
+            sound_speed: 25.0,
+            equation_of_state: EquationOfState::Linear,
+            clamp_negative_pressure: true,
+            viscosity: 0.01,
+            boundary_viscosity: 0.0,
+            gravity: [0.0, -9.81, 0.0],
+            time_step: TimeStepPolicy::Adaptive {
+                cfl: 0.4,
+                min_dt: 1e-6,
+                max_dt: 1e-3,
+            },
+            reorder_interval: 32,
+        }
+    }
+
+    /// Gravity as a vector.
+    pub fn gravity_vector(&self) -> Vec3 {
+        Vec3::from_array(self.gravity)
+    }
+
+    /// Checks every parameter against its valid range.
+    pub fn validate(&self) -> Result<(), FluidError> {
+        check_positive("particle_spacing", self.particle_spacing)?;
+        check_positive("support_radius", self.support_radius)?;
+        if self.support_radius < self.particle_spacing {
+            return Err(FluidError::InvalidParameter {
+                name: "support_radius",
+                value: f64::from(self.support_radius),
+                rule: "must be at least particle_spacing (2 × is usual)",
+            });
+        }
+        check_positive("rest_density", self.rest_density)?;
+        check_positive("sound_speed", self.sound_speed)?;
+        check_non_negative("viscosity", self.viscosity)?;
+        check_non_negative("boundary_viscosity", self.boundary_viscosity)?;
+        if !self.gravity.iter().all(|g| g.is_finite()) {
+            return Err(FluidError::InvalidParameter {
+                name: "gravity",
+                value: f64::NAN,
+                rule: "must be finite",
+            });
+        }
+        match self.time_step {
+            TimeStepPolicy::Fixed { dt } => check_positive("time_step.dt", dt)?,
+            TimeStepPolicy::Adaptive {
+                cfl,
+                min_dt,
+                max_dt,
+            } => {
+                check_positive("time_step.cfl", cfl)?;
+                check_positive("time_step.min_dt", min_dt)?;
+                check_positive("time_step.max_dt", max_dt)?;
+                if min_dt > max_dt {
+                    return Err(FluidError::InvalidParameter {
+                        name: "time_step.min_dt",
+                        value: f64::from(min_dt),
+                        rule: "must not exceed time_step.max_dt",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}

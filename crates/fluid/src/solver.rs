@@ -1,0 +1,447 @@
+//! The WCSPH step.
+
+use crate::{
+    deterministic_sum, Boundary, EquationOfState, FluidError, FluidParams, FluidState,
+    TimeStepPolicy,
+};
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use springsph_kernels::{
+    KernelGradient, KernelLaplacian, Poly6, SmoothingKernel, Spiky, Viscosity,
+};
+use springsph_neighbors::{NeighborList, NeighborSearch, SetId};
+
+/// What limited a step's size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepLimit {
+    /// A fixed step was asked for.
+    Fixed,
+    /// The CFL condition (particle and sound speed).
+    Cfl,
+    /// The force (acceleration) condition.
+    Force,
+    /// The viscous diffusion condition.
+    Viscosity,
+    /// The policy's upper bound.
+    MaxDt,
+    /// The policy's lower bound: the conditions asked for less, so the step may be unstable.
+    MinDt,
+}
+
+/// The outcome of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    /// The step taken (s).
+    pub dt: f32,
+    /// What chose it.
+    pub limit: StepLimit,
+    /// Simulated time after the step (s).
+    pub time: f64,
+}
+
+/// Whole-fluid diagnostics, reduced in `f64` over fixed chunks (thread-count independent).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FluidDiagnostics {
+    /// `Σ ½ m |v|²` (J).
+    pub kinetic_energy: f64,
+    /// `Σ m v` (kg·m/s).
+    pub momentum: DVec3,
+    /// Largest compression `max(ρ − ρ0_i, 0)/ρ0_i` over the particles. Rarefaction is left
+    /// out: particles at a free surface lack neighbours and read low by construction.
+    pub max_density_error: f64,
+    /// Mean compression `max(ρ − ρ0_i, 0)/ρ0_i` over all particles.
+    pub mean_density_error: f64,
+    /// Largest speed (m/s).
+    pub max_speed: f64,
+}
+
+/// The kernels a WCSPH step uses, built once for the support radius.
+#[derive(Debug, Clone, Copy)]
+struct Kernels {
+    poly6: Poly6,
+    spiky: Spiky,
+    viscosity: Viscosity,
+}
+
+/// A weakly compressible SPH fluid in a static boundary. See the crate documentation.
+#[derive(Debug)]
+pub struct FluidSolver {
+    params: FluidParams,
+    kernels: Kernels,
+    state: FluidState,
+    boundary: Boundary,
+    search: NeighborSearch,
+    fluid_set: SetId,
+    wall_set: SetId,
+    time: f64,
+    steps: u64,
+}
+
+impl FluidSolver {
+    /// A solver for `state` inside `boundary`. Densities and pressures are computed on the first
+    /// step.
+    pub fn new(
+        params: FluidParams,
+        state: FluidState,
+        boundary: Boundary,
+    ) -> Result<Self, FluidError> {
+        params.validate()?;
+        state.validate()?;
+        let h = params.support_radius;
+        let kernels = Kernels {
+            poly6: Poly6::new(h)?,
+            spiky: Spiky::new(h)?,
+            viscosity: Viscosity::new(h)?,
+        };
+        let mut search = NeighborSearch::new(h)?;
+        let fluid_set = search.add_set();
+        let wall_set = search.add_set();
+        search.enable_search(fluid_set, &[fluid_set, wall_set])?;
+        Ok(Self {
+            params,
+            kernels,
+            state,
+            boundary,
+            search,
+            fluid_set,
+            wall_set,
+            time: 0.0,
+            steps: 0,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &FluidParams {
+        &self.params
+    }
+
+    /// The particle state.
+    pub fn state(&self) -> &FluidState {
+        &self.state
+    }
+
+    /// The particle state, for editing (positions, velocities, masses, rest densities).
+    pub fn state_mut(&mut self) -> &mut FluidState {
+        &mut self.state
+    }
+
+    /// The walls.
+    pub fn boundary(&self) -> &Boundary {
+        &self.boundary
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Advances the fluid by one step.
+    pub fn step(&mut self) -> Result<StepReport, FluidError> {
+        self.state.validate()?;
+        let interval = u64::from(self.params.reorder_interval);
+        if interval > 0 && self.steps > 0 && self.steps % interval == 0 {
+            let perm = self.search.cell_order(self.fluid_set)?;
+            self.state.permute(&perm)?;
+        }
+        self.search
+            .update(&[&self.state.positions, self.boundary.positions()])?;
+        let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
+        let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
+        density_and_pressure(
+            &self.params,
+            &self.kernels,
+            &mut self.state,
+            &self.boundary,
+            fluid_lists,
+            wall_lists,
+        );
+        accelerations(
+            &self.params,
+            &self.kernels,
+            &mut self.state,
+            &self.boundary,
+            fluid_lists,
+            wall_lists,
+        );
+        let (dt, limit) = self.choose_dt();
+        integrate(&mut self.state, dt);
+        self.time += f64::from(dt);
+        self.steps += 1;
+        self.check_finite()?;
+        Ok(StepReport {
+            dt,
+            limit,
+            time: self.time,
+        })
+    }
+
+    fn choose_dt(&self) -> (f32, StepLimit) {
+        match self.params.time_step {
+            TimeStepPolicy::Fixed { dt } => (dt, StepLimit::Fixed),
+            TimeStepPolicy::Adaptive {
+                cfl,
+                min_dt,
+                max_dt,
+            } => {
+                let d = self.params.particle_spacing;
+                let v_max = max_length(&self.state.velocities);
+                let a_max = max_length(&self.state.accelerations);
+                let mut best = (max_dt, StepLimit::MaxDt);
+                let mut consider = |dt: f32, limit| {
+                    if dt < best.0 {
+                        best = (dt, limit);
+                    }
+                };
+                consider(cfl * d / (self.params.sound_speed + v_max), StepLimit::Cfl);
+                if a_max > 0.0 {
+                    consider(0.25 * (d / a_max).sqrt(), StepLimit::Force);
+                }
+                if self.params.viscosity > 0.0 {
+                    let nu = self.params.viscosity / self.params.rest_density;
+                    consider(0.125 * d * d / nu, StepLimit::Viscosity);
+                }
+                if best.0 < min_dt {
+                    (min_dt, StepLimit::MinDt)
+                } else {
+                    best
+                }
+            }
+        }
+    }
+
+    fn check_finite(&self) -> Result<(), FluidError> {
+        let bad = |quantity: &'static str, index: usize| FluidError::Diverged {
+            quantity,
+            index,
+            id: self.state.ids[index],
+            step: self.steps,
+            time: self.time,
+        };
+        if let Some(i) = self
+            .state
+            .positions
+            .par_iter()
+            .position_first(|p| !p.is_finite())
+        {
+            return Err(bad("position", i));
+        }
+        if let Some(i) = self
+            .state
+            .velocities
+            .par_iter()
+            .position_first(|v| !v.is_finite())
+        {
+            return Err(bad("velocity", i));
+        }
+        Ok(())
+    }
+
+    /// Energy, momentum and density error of the current state.
+    pub fn diagnostics(&self) -> FluidDiagnostics {
+        let s = &self.state;
+        let n = s.len();
+        let kinetic_energy = deterministic_sum(n, |i| {
+            0.5 * f64::from(s.masses[i]) * f64::from(s.velocities[i].length_squared())
+        });
+        let momentum = DVec3::new(
+            deterministic_sum(n, |i| f64::from(s.masses[i]) * f64::from(s.velocities[i].x)),
+            deterministic_sum(n, |i| f64::from(s.masses[i]) * f64::from(s.velocities[i].y)),
+            deterministic_sum(n, |i| f64::from(s.masses[i]) * f64::from(s.velocities[i].z)),
+        );
+        let compression = |i: usize| {
+            let rest = f64::from(s.rest_densities[i]);
+            ((f64::from(s.densities[i]) - rest) / rest).max(0.0)
+        };
+        let max_density_error = (0..n)
+            .into_par_iter()
+            .map(compression)
+            .reduce(|| 0.0, f64::max);
+        let mean_density_error = if n == 0 {
+            0.0
+        } else {
+            deterministic_sum(n, compression) / n as f64
+        };
+        FluidDiagnostics {
+            kinetic_energy,
+            momentum,
+            max_density_error,
+            mean_density_error,
+            max_speed: f64::from(max_length(&s.velocities)),
+        }
+    }
+
+    /// Total angular momentum `Σ m x × v` about the origin (kg·m²/s).
+    pub fn angular_momentum(&self) -> DVec3 {
+        let s = &self.state;
+        let n = s.len();
+        let l = |i: usize| {
+            s.positions[i].as_dvec3().cross(s.velocities[i].as_dvec3()) * f64::from(s.masses[i])
+        };
+        DVec3::new(
+            deterministic_sum(n, |i| l(i).x),
+            deterministic_sum(n, |i| l(i).y),
+            deterministic_sum(n, |i| l(i).z),
+        )
+    }
+}
+
+/// Largest `|v|` of a slice (0 for an empty one); a maximum, so independent of thread count.
+fn max_length(values: &[Vec3]) -> f32 {
+    values
+        .par_iter()
+        .map(|v| v.length_squared())
+        .reduce(|| 0.0, f32::max)
+        .sqrt()
+}
+
+/// The state equation with per-particle rest density.
+#[inline(always)]
+fn pressure(params: &FluidParams, density: f32, rest_density: f32) -> f32 {
+    let c2 = params.sound_speed * params.sound_speed;
+    let p = match params.equation_of_state {
+        EquationOfState::Linear => c2 * (density - rest_density),
+        EquationOfState::Tait => {
+            let ratio = density / rest_density;
+            let r2 = ratio * ratio;
+            let r7 = r2 * r2 * r2 * ratio;
+            rest_density * c2 / 7.0 * (r7 - 1.0)
+        }
+    };
+    if params.clamp_negative_pressure {
+        p.max(0.0)
+    } else {
+        p
+    }
+}
+
+/// Paper eq. 3 (`ρ_i = Σ_j m_j W_poly6`, self included) plus the walls' `ψ_b = ρ0_i V_b`, then
+/// eq. 4 (or Tait) for the pressure.
+fn density_and_pressure(
+    params: &FluidParams,
+    kernels: &Kernels,
+    state: &mut FluidState,
+    boundary: &Boundary,
+    fluid_lists: &NeighborList,
+    wall_lists: &NeighborList,
+) {
+    let FluidState {
+        positions,
+        masses,
+        densities,
+        pressures,
+        rest_densities,
+        ..
+    } = state;
+    let (positions, masses, rest_densities) = (&*positions, &*masses, &*rest_densities);
+    let (wall_positions, wall_volumes) = (boundary.positions(), boundary.volumes());
+    let poly6 = kernels.poly6;
+    let w0 = poly6.value_r2(0.0);
+    densities
+        .par_iter_mut()
+        .zip(pressures.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (density, p))| {
+            let x = positions[i];
+            let mut rho = masses[i] * w0;
+            for &j in fluid_lists.neighbors(i) {
+                let j = j as usize;
+                rho += masses[j] * poly6.value(x - positions[j]);
+            }
+            let mut wall = 0.0;
+            for &b in wall_lists.neighbors(i) {
+                let b = b as usize;
+                wall += wall_volumes[b] * poly6.value(x - wall_positions[b]);
+            }
+            rho += rest_densities[i] * wall;
+            *density = rho;
+            *p = pressure(params, rho, rest_densities[i]);
+        });
+}
+
+/// Paper eq. 5 (symmetric pressure force with the spiky gradient), the Müller viscosity force,
+/// the Akinci wall pressure (and friction, if `boundary_viscosity > 0`), and gravity, divided by
+/// the density: accelerations.
+fn accelerations(
+    params: &FluidParams,
+    kernels: &Kernels,
+    state: &mut FluidState,
+    boundary: &Boundary,
+    fluid_lists: &NeighborList,
+    wall_lists: &NeighborList,
+) {
+    let FluidState {
+        positions,
+        velocities,
+        masses,
+        densities,
+        pressures,
+        accelerations,
+        rest_densities,
+        ..
+    } = state;
+    let (positions, velocities, masses, densities, pressures, rest_densities) = (
+        &*positions,
+        &*velocities,
+        &*masses,
+        &*densities,
+        &*pressures,
+        &*rest_densities,
+    );
+    let (wall_positions, wall_volumes) = (boundary.positions(), boundary.volumes());
+    let Kernels {
+        spiky, viscosity, ..
+    } = *kernels;
+    let mu = params.viscosity;
+    let mu_wall = params.boundary_viscosity;
+    let gravity = params.gravity_vector();
+    accelerations
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, acceleration)| {
+            let (x, v, rho, p) = (positions[i], velocities[i], densities[i], pressures[i]);
+            let mut pressure_sum = Vec3::ZERO;
+            let mut viscous_sum = Vec3::ZERO;
+            for &j in fluid_lists.neighbors(i) {
+                let j = j as usize;
+                let r = x - positions[j];
+                let m_over_rho = masses[j] / densities[j];
+                pressure_sum += spiky.gradient(r) * (m_over_rho * (p + pressures[j]));
+                if mu > 0.0 {
+                    viscous_sum += (velocities[j] - v) * (m_over_rho * viscosity.laplacian(r));
+                }
+            }
+            // Walls mirror the particle: pressure p_i and density ρ_i, mass ψ_b = ρ0_i V_b.
+            let mut wall_pressure = Vec3::ZERO;
+            let mut wall_friction = Vec3::ZERO;
+            for &b in wall_lists.neighbors(i) {
+                let b = b as usize;
+                let r = x - wall_positions[b];
+                wall_pressure += spiky.gradient(r) * wall_volumes[b];
+                if mu_wall > 0.0 {
+                    wall_friction -= v * (wall_volumes[b] * viscosity.laplacian(r));
+                }
+            }
+            let inv_rho = 1.0 / rho;
+            *acceleration = gravity - pressure_sum * (0.5 * inv_rho) + viscous_sum * (mu * inv_rho)
+                - wall_pressure * (rest_densities[i] * p * inv_rho * inv_rho)
+                + wall_friction * (mu_wall * inv_rho);
+        });
+}
+
+/// Symplectic Euler: `v += a dt`, then `x += v dt`.
+fn integrate(state: &mut FluidState, dt: f32) {
+    state
+        .velocities
+        .par_iter_mut()
+        .zip(state.positions.par_iter_mut())
+        .zip(state.accelerations.par_iter())
+        .for_each(|((v, x), a)| {
+            *v += *a * dt;
+            *x += *v * dt;
+        });
+}
