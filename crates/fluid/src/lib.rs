@@ -26,7 +26,7 @@
 //! let mass = sampling::lattice_mass(&params)?;
 //! let fluid = FluidState::new(block, mass, params.rest_density)?;
 //! let walls = sampling::box_tank(Vec3::ZERO, Vec3::new(0.1, 0.2, 0.1), d, 2, false)?;
-//! let boundary = Boundary::new(walls, params.support_radius)?;
+//! let boundary = Boundary::with_volume(walls, mass / params.rest_density)?;
 //! let mut solver = FluidSolver::new(params, fluid, boundary)?;
 //! for _ in 0..20 {
 //!     solver.step()?;
@@ -43,7 +43,7 @@ mod solver;
 mod state;
 
 pub use boundary::Boundary;
-pub use params::{EquationOfState, FluidParams, TimeStepPolicy};
+pub use params::{EquationOfState, FluidParams, PressureForce, TimeStepPolicy};
 pub use solver::{FluidDiagnostics, FluidSolver, StepLimit, StepReport};
 pub use state::FluidState;
 

@@ -14,6 +14,22 @@ pub enum EquationOfState {
     Tait,
 }
 
+/// The discrete pressure force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum PressureForce {
+    /// The paper's eq. 5 (Müller et al. 2003), `−Σ m_j (p_i + p_j)/(2ρ_j) ∇W`. Momentum
+    /// conserving, but in a full neighbourhood it recovers only half of `∇p` (the `p_i` half sums
+    /// to zero), so still water settles at up to twice the hydrostatic pressure (measured +50 %
+    /// in the `hydrostatic` scene).
+    Muller,
+    /// The standard symmetric form `−ρ_i Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W`: momentum conserving
+    /// and consistent, `∇p` in full. The default: the `hydrostatic` scene settles within 3 %
+    /// of ρ0 g H with it, against +50 % with [`PressureForce::Muller`] (same walls, c = 50 m/s).
+    Symmetric,
+}
+
 /// How the time step is chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -56,12 +72,24 @@ pub struct FluidParams {
     pub sound_speed: f32,
     /// The state equation.
     pub equation_of_state: EquationOfState,
+    /// The pressure force discretisation.
+    pub pressure_force: PressureForce,
     /// Clamp negative pressures to zero (no tension at the free surface).
     pub clamp_negative_pressure: bool,
     /// Dynamic viscosity `μ` (Pa·s) of the Müller viscosity force between fluid particles.
+    /// Weakly compressible SPH needs it well above water's 10⁻³ Pa·s to damp acoustic noise:
+    /// with `c = 25 m/s`, `d = 1 cm`, `μ = 1 Pa·s` (ν = 10⁻³ m²/s, like an artificial viscosity
+    /// α ≈ 0.02) still water stays at rest, while `μ ≤ 0.5 Pa·s` lets spurious motion grow
+    /// (measured with the `hydrostatic` scene).
     pub viscosity: f32,
     /// Dynamic viscosity (Pa·s) between fluid and wall particles: 0 is a free-slip wall.
     pub boundary_viscosity: f32,
+    /// Scale of the short-range wall contact force (0 turns it off). Each wall particle closer
+    /// than one spacing `d` pushes a fluid particle away with `(V_b/d³)(c²/d)(1 − r/d)²`
+    /// times this: a conservative potential that is zero for fluid resting on the wall
+    /// lattice and stops lone splash particles, whose own pressure is zero, from passing
+    /// through the wall (they otherwise do: `walls_hold_water_in_a_closed_tank`).
+    pub wall_contact_stiffness: f32,
     /// Gravity (m/s²).
     pub gravity: [f32; 3],
     /// Time-step policy.
@@ -72,7 +100,7 @@ pub struct FluidParams {
 
 impl FluidParams {
     /// Water-like defaults for spacing `d`: `h = 2d`, `ρ0 = 1000`, `c = 25 m/s`, linear state
-    /// equation with negative-pressure clamp, `μ = 0.01 Pa·s`, free-slip walls, gravity −9.81 y,
+    /// equation (paper eq. 4), the symmetric pressure force (see [`PressureForce`]), with negative-pressure clamp, `μ = 1 Pa·s` (see [`FluidParams::viscosity`]), free-slip walls, gravity −9.81 y,
     /// adaptive step with CFL 0.4 in `[10⁻⁶, 10⁻³]` s.
     pub fn water(particle_spacing: f32) -> Self {
         Self {
@@ -81,9 +109,11 @@ impl FluidParams {
             rest_density: 1000.0,
             sound_speed: 25.0,
             equation_of_state: EquationOfState::Linear,
+            pressure_force: PressureForce::Symmetric,
             clamp_negative_pressure: true,
-            viscosity: 0.01,
+            viscosity: 1.0,
             boundary_viscosity: 0.0,
+            wall_contact_stiffness: 1.0,
             gravity: [0.0, -9.81, 0.0],
             time_step: TimeStepPolicy::Adaptive {
                 cfl: 0.4,
@@ -114,6 +144,7 @@ impl FluidParams {
         check_positive("sound_speed", self.sound_speed)?;
         check_non_negative("viscosity", self.viscosity)?;
         check_non_negative("boundary_viscosity", self.boundary_viscosity)?;
+        check_non_negative("wall_contact_stiffness", self.wall_contact_stiffness)?;
         if !self.gravity.iter().all(|g| g.is_finite()) {
             return Err(FluidError::InvalidParameter {
                 name: "gravity",

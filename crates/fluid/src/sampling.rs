@@ -116,3 +116,25 @@ pub fn lattice_mass(params: &FluidParams) -> Result<f32, FluidError> {
     }
     Ok((f64::from(params.rest_density) / sum) as f32)
 }
+
+/// Compresses a column of fluid particles resting on a floor at `floor_y` with its free surface
+/// at `surface_y` (m) to the hydrostatic density profile of the state equation,
+/// `ρ(y) ≈ ρ0 (1 + g (H − y)/c²)` with `g = |gravity|` along −y: each height is lowered by
+/// `g (H y − y²/2)/c²` (heights from the floor, first order in `gH/c²`). Starting from this
+/// state instead of the uniform lattice avoids the column's undamped acoustic bounce.
+pub fn compress_hydrostatically(
+    positions: &mut [Vec3],
+    params: &FluidParams,
+    floor_y: f32,
+    surface_y: f32,
+) -> Result<(), FluidError> {
+    params.validate()?;
+    let g = f64::from(params.gravity_vector().length());
+    let c2 = f64::from(params.sound_speed).powi(2);
+    let depth = f64::from(surface_y - floor_y);
+    for p in positions.iter_mut() {
+        let y = (f64::from(p.y - floor_y)).clamp(0.0, depth);
+        p.y -= (g * (depth * y - 0.5 * y * y) / c2) as f32;
+    }
+    Ok(())
+}

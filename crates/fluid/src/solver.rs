@@ -2,7 +2,7 @@
 
 use crate::{
     deterministic_sum, Boundary, EquationOfState, FluidError, FluidParams, FluidState,
-    TimeStepPolicy,
+    PressureForce, TimeStepPolicy,
 };
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
@@ -73,6 +73,11 @@ pub struct FluidSolver {
     search: NeighborSearch,
     fluid_set: SetId,
     wall_set: SetId,
+    /// Each wall particle's density from the walls alone, `ρ0 Σ_b' V_b' W_bb'` (self included).
+    wall_base_density: Vec<f32>,
+    wall_densities: Vec<f32>,
+    wall_pressures: Vec<f32>,
+    velocity_damping: f32,
     time: f64,
     steps: u64,
 }
@@ -97,6 +102,24 @@ impl FluidSolver {
         let fluid_set = search.add_set();
         let wall_set = search.add_set();
         search.enable_search(fluid_set, &[fluid_set, wall_set])?;
+        search.enable_search(wall_set, &[wall_set])?;
+        search.update(&[&[], boundary.positions()])?;
+        let wall_lists = search.neighbors(wall_set, wall_set)?;
+        let w0 = kernels.poly6.value_r2(0.0);
+        let (wp, wv) = (boundary.positions(), boundary.volumes());
+        let wall_base_density: Vec<f32> = (0..boundary.len())
+            .map(|b| {
+                let sum: f32 = wall_lists
+                    .neighbors(b)
+                    .iter()
+                    .map(|&c| wv[c as usize] * kernels.poly6.value(wp[b] - wp[c as usize]))
+                    .sum();
+                params.rest_density * (wv[b] * w0 + sum)
+            })
+            .collect();
+        search.disable_search(wall_set, wall_set)?;
+        search.enable_search(wall_set, &[fluid_set])?;
+        let n_walls = boundary.len();
         Ok(Self {
             params,
             kernels,
@@ -105,6 +128,10 @@ impl FluidSolver {
             search,
             fluid_set,
             wall_set,
+            wall_densities: wall_base_density.clone(),
+            wall_base_density,
+            wall_pressures: vec![0.0; n_walls],
+            velocity_damping: 0.0,
             time: 0.0,
             steps: 0,
         })
@@ -128,6 +155,25 @@ impl FluidSolver {
     /// The walls.
     pub fn boundary(&self) -> &Boundary {
         &self.boundary
+    }
+
+    /// Sets a uniform velocity damping `γ` (1/s, ≥ 0): each step multiplies velocities by
+    /// `1/(1 + γ dt)`. A settling aid for preparing resting states (0 turns it off; it is off
+    /// by default and costs nothing then beyond one multiply).
+    pub fn set_velocity_damping(&mut self, damping: f32) -> Result<(), FluidError> {
+        crate::check_non_negative("velocity_damping", damping)?;
+        self.velocity_damping = damping;
+        Ok(())
+    }
+
+    /// Wall particle densities (kg/m³) from the last step.
+    pub fn wall_densities(&self) -> &[f32] {
+        &self.wall_densities
+    }
+
+    /// Wall particle pressures (Pa, never negative) from the last step.
+    pub fn wall_pressures(&self) -> &[f32] {
+        &self.wall_pressures
     }
 
     /// Simulated time (s).
@@ -160,16 +206,30 @@ impl FluidSolver {
             fluid_lists,
             wall_lists,
         );
+        wall_density_and_pressure(
+            &self.params,
+            &self.kernels,
+            &self.state,
+            &self.boundary,
+            self.search.neighbors(self.wall_set, self.fluid_set)?,
+            &self.wall_base_density,
+            &mut self.wall_densities,
+            &mut self.wall_pressures,
+        );
         accelerations(
             &self.params,
             &self.kernels,
             &mut self.state,
-            &self.boundary,
+            Walls {
+                boundary: &self.boundary,
+                densities: &self.wall_densities,
+                pressures: &self.wall_pressures,
+            },
             fluid_lists,
             wall_lists,
         );
         let (dt, limit) = self.choose_dt();
-        integrate(&mut self.state, dt);
+        integrate(&mut self.state, dt, self.velocity_damping);
         self.time += f64::from(dt);
         self.steps += 1;
         self.check_finite()?;
@@ -299,6 +359,21 @@ fn max_length(values: &[Vec3]) -> f32 {
         .sqrt()
 }
 
+/// The inverse of the state equation (unclamped branch): the density at pressure `p`.
+#[inline(always)]
+fn density_for_pressure(params: &FluidParams, p: f32, rest_density: f32) -> f32 {
+    let c2 = params.sound_speed * params.sound_speed;
+    match params.equation_of_state {
+        EquationOfState::Linear => rest_density + p / c2,
+        EquationOfState::Tait => {
+            rest_density
+                * (1.0 + 7.0 * p / (rest_density * c2))
+                    .max(0.0)
+                    .powf(1.0 / 7.0)
+        }
+    }
+}
+
 /// The state equation with per-particle rest density.
 #[inline(always)]
 fn pressure(params: &FluidParams, density: f32, rest_density: f32) -> f32 {
@@ -317,6 +392,68 @@ fn pressure(params: &FluidParams, density: f32, rest_density: f32) -> f32 {
     } else {
         p
     }
+}
+
+/// The walls as the force pass sees them.
+struct Walls<'a> {
+    boundary: &'a Boundary,
+    densities: &'a [f32],
+    pressures: &'a [f32],
+}
+
+/// Wall densities `ρ_b = ρ0 Σ_b' V_b' W_bb' + Σ_i m_i W_bi` and wall pressures, the larger of
+/// - Adami et al. 2012's extrapolation from the fluid, `(Σ_i p_i W_bi + g · Σ_i ρ_i (x_b − x_i)
+///   W_bi) / Σ_i W_bi`, which gives the hydrostatic pressure at a floor, and
+/// - the state equation at the wall's own density, so a wall pushes back wherever fluid comes
+///   closer than the lattice spacing, whatever the fluid particle's pressure (splashing,
+///   rarefied particles cannot slip into a wall);
+///
+/// clamped at zero: walls never pull.
+#[allow(clippy::too_many_arguments)]
+fn wall_density_and_pressure(
+    params: &FluidParams,
+    kernels: &Kernels,
+    state: &FluidState,
+    boundary: &Boundary,
+    wall_to_fluid: &NeighborList,
+    base: &[f32],
+    densities: &mut [f32],
+    pressures: &mut [f32],
+) {
+    let poly6 = kernels.poly6;
+    let (positions, masses) = (state.positions(), state.masses());
+    let (fluid_densities, fluid_pressures) = (state.densities(), state.pressures());
+    let gravity = params.gravity_vector();
+    let wall_positions = boundary.positions();
+    let rest = params.rest_density;
+    let mut clamped = params.clone();
+    clamped.clamp_negative_pressure = true;
+    densities
+        .par_iter_mut()
+        .zip(pressures.par_iter_mut())
+        .enumerate()
+        .for_each(|(b, (density, p))| {
+            let x = wall_positions[b];
+            let mut rho = base[b];
+            let (mut weight, mut p_sum, mut g_sum) = (0.0f32, 0.0f32, 0.0f32);
+            for &i in wall_to_fluid.neighbors(b) {
+                let i = i as usize;
+                let r = x - positions[i];
+                let w = poly6.value(r);
+                rho += masses[i] * w;
+                weight += w;
+                p_sum += fluid_pressures[i] * w;
+                g_sum += fluid_densities[i] * gravity.dot(r) * w;
+            }
+            let extrapolated = if weight > 0.0 {
+                (p_sum + g_sum) / weight
+            } else {
+                0.0
+            };
+            *p = pressure(&clamped, rho, rest).max(extrapolated).max(0.0);
+            // The density that goes with that pressure (inverse state equation).
+            *density = density_for_pressure(params, *p, rest);
+        });
 }
 
 /// Paper eq. 3 (`ρ_i = Σ_j m_j W_poly6`, self included) plus the walls' `ψ_b = ρ0_i V_b`, then
@@ -364,13 +501,14 @@ fn density_and_pressure(
 }
 
 /// Paper eq. 5 (symmetric pressure force with the spiky gradient), the Müller viscosity force,
-/// the Akinci wall pressure (and friction, if `boundary_viscosity > 0`), and gravity, divided by
-/// the density: accelerations.
+/// the wall pressure (and friction, if `boundary_viscosity > 0`), and gravity, divided by the
+/// density: accelerations. A wall particle acts as mass `ψ_b = ρ0_i V_b` with its own density
+/// and pressure in the same symmetric form as a fluid neighbour.
 fn accelerations(
     params: &FluidParams,
     kernels: &Kernels,
     state: &mut FluidState,
-    boundary: &Boundary,
+    walls: Walls<'_>,
     fluid_lists: &NeighborList,
     wall_lists: &NeighborList,
 ) {
@@ -392,56 +530,85 @@ fn accelerations(
         &*pressures,
         &*rest_densities,
     );
-    let (wall_positions, wall_volumes) = (boundary.positions(), boundary.volumes());
+    let (wall_positions, wall_volumes) = (walls.boundary.positions(), walls.boundary.volumes());
+    let (wall_densities, wall_pressures) = (walls.densities, walls.pressures);
     let Kernels {
         spiky, viscosity, ..
     } = *kernels;
     let mu = params.viscosity;
     let mu_wall = params.boundary_viscosity;
+    let wall_friction_factors = walls.boundary.friction_factors();
+    let d = params.particle_spacing;
+    let contact =
+        params.wall_contact_stiffness * params.sound_speed * params.sound_speed / (d * d * d * d);
     let gravity = params.gravity_vector();
+    let muller = params.pressure_force == PressureForce::Muller;
     accelerations
         .par_iter_mut()
         .enumerate()
         .for_each(|(i, acceleration)| {
             let (x, v, rho, p) = (positions[i], velocities[i], densities[i], pressures[i]);
+            let inv_rho = 1.0 / rho;
+            let p_over_rho2 = p * inv_rho * inv_rho;
+            // Pair factor: Müller `(m_j/ρ_j)(p_i + p_j)/(2ρ_i)`, symmetric `m_j (p_i/ρ_i² + p_j/ρ_j²)`.
+            let pair = |m: f32, rho_j: f32, p_j: f32| {
+                if muller {
+                    m / rho_j * (p + p_j) * (0.5 * inv_rho)
+                } else {
+                    m * (p_over_rho2 + p_j / (rho_j * rho_j))
+                }
+            };
             let mut pressure_sum = Vec3::ZERO;
             let mut viscous_sum = Vec3::ZERO;
             for &j in fluid_lists.neighbors(i) {
                 let j = j as usize;
                 let r = x - positions[j];
                 let m_over_rho = masses[j] / densities[j];
-                pressure_sum += spiky.gradient(r) * (m_over_rho * (p + pressures[j]));
+                pressure_sum += spiky.gradient(r) * pair(masses[j], densities[j], pressures[j]);
                 if mu > 0.0 {
                     viscous_sum += (velocities[j] - v) * (m_over_rho * viscosity.laplacian(r));
                 }
             }
-            // Walls mirror the particle: pressure p_i and density ρ_i, mass ψ_b = ρ0_i V_b.
+            // Walls: mass ψ_b = ρ0_i V_b, their own density and pressure.
             let mut wall_pressure = Vec3::ZERO;
             let mut wall_friction = Vec3::ZERO;
+            let mut wall_contact = Vec3::ZERO;
             for &b in wall_lists.neighbors(i) {
                 let b = b as usize;
                 let r = x - wall_positions[b];
-                wall_pressure += spiky.gradient(r) * wall_volumes[b];
+                let dist = r.length();
+                if dist < d && dist > 0.0 {
+                    let gap = 1.0 - dist / d;
+                    wall_contact += r * (wall_volumes[b] * gap * gap / dist);
+                }
+                let psi = rest_densities[i] * wall_volumes[b];
+                wall_pressure +=
+                    spiky.gradient(r) * pair(psi, wall_densities[b], wall_pressures[b]);
                 if mu_wall > 0.0 {
-                    wall_friction -= v * (wall_volumes[b] * viscosity.laplacian(r));
+                    wall_friction -=
+                        v * (wall_friction_factors[b] * wall_volumes[b] * viscosity.laplacian(r));
                 }
             }
-            let inv_rho = 1.0 / rho;
-            *acceleration = gravity - pressure_sum * (0.5 * inv_rho) + viscous_sum * (mu * inv_rho)
-                - wall_pressure * (rest_densities[i] * p * inv_rho * inv_rho)
+            *acceleration = gravity - pressure_sum - wall_pressure
+                + wall_contact * contact
+                + viscous_sum * (mu * inv_rho)
                 + wall_friction * (mu_wall * inv_rho);
         });
 }
 
 /// Symplectic Euler: `v += a dt`, then `x += v dt`.
-fn integrate(state: &mut FluidState, dt: f32) {
+///
+/// With `damping > 0` (1/s) the new velocity is also multiplied by `1/(1 + damping·dt)`
+/// (implicit drag, stable for any step): a settling aid, zero by default.
+fn integrate(state: &mut FluidState, dt: f32, damping: f32) {
+    let keep = 1.0 / (1.0 + damping * dt);
     state
         .velocities
         .par_iter_mut()
         .zip(state.positions.par_iter_mut())
         .zip(state.accelerations.par_iter())
         .for_each(|((v, x), a)| {
-            *v += *a * dt;
+            *v = (*v + *a * dt) * keep;
             *x += *v * dt;
         });
 }

@@ -115,7 +115,7 @@ fn walls_hold_water_in_a_closed_tank() {
     let state = FluidState::new(fluid, mass, params.rest_density).unwrap();
     let (lo, hi) = (Vec3::ZERO, Vec3::new(0.3, 0.3, 0.1));
     let walls = sampling::box_tank(lo, hi, d, 2, false).unwrap();
-    let boundary = Boundary::new(walls, params.support_radius).unwrap();
+    let boundary = Boundary::with_volume(walls, mass / params.rest_density).unwrap();
     let mut solver = FluidSolver::new(params, state, boundary).unwrap();
     while solver.time() < 0.5 {
         solver.step().unwrap();
@@ -175,4 +175,73 @@ fn a_nan_injected_into_the_state_is_reported() {
 fn momentum_of_a_still_fluid_is_zero() {
     let solver = free_blob_solver(1, 0.0, 0.01);
     assert_eq!(solver.diagnostics().momentum, DVec3::ZERO);
+}
+
+#[derive(Clone, Copy)]
+enum Walls {
+    None,
+    LatticeTwoLayers,
+    AkinciOneLayer,
+}
+
+fn resting_block_max_speed(walls: Walls, steps: usize) -> f64 {
+    let mut params = FluidParams::water(0.01);
+    params.gravity = [0.0; 3];
+    let d = params.particle_spacing;
+    let (lo, hi) = (Vec3::ZERO, Vec3::new(0.1, 0.1, 0.1));
+    let mass = sampling::lattice_mass(&params).unwrap();
+    let state = FluidState::new(sampling::block(lo, hi, d).unwrap(), mass, 1000.0).unwrap();
+    let boundary = match walls {
+        Walls::None => Boundary::empty(),
+        Walls::LatticeTwoLayers => Boundary::with_volume(
+            sampling::box_tank(lo, hi, d, 2, false).unwrap(),
+            mass / params.rest_density,
+        )
+        .unwrap(),
+        Walls::AkinciOneLayer => Boundary::new(
+            sampling::box_tank(lo, hi, d, 1, false).unwrap(),
+            params.support_radius,
+        )
+        .unwrap(),
+    };
+    let mut solver = FluidSolver::new(params, state, boundary).unwrap();
+    let mut worst = 0.0f64;
+    for _ in 0..steps {
+        solver.step().unwrap();
+        worst = worst.max(solver.diagnostics().max_speed);
+    }
+    worst
+}
+
+#[test]
+fn a_resting_block_without_gravity_stays_at_rest() {
+    let free = resting_block_max_speed(Walls::None, 200);
+    assert!(free < 1e-3, "free block reached {free} m/s");
+    let walled = resting_block_max_speed(Walls::LatticeTwoLayers, 200);
+    assert!(walled < 1e-3, "block in a full tank reached {walled} m/s");
+    // Single-layer Akinci walls are stable but not at rest: see the `Boundary` docs.
+    let akinci = resting_block_max_speed(Walls::AkinciOneLayer, 200);
+    assert!(
+        akinci.is_finite() && akinci > walled,
+        "Akinci one layer: {akinci} m/s"
+    );
+}
+
+#[test]
+fn a_free_falling_block_falls_as_one() {
+    let params = FluidParams::water(0.01);
+    let mass = sampling::lattice_mass(&params).unwrap();
+    let block = sampling::block(Vec3::ZERO, Vec3::splat(0.1), 0.01).unwrap();
+    let state = FluidState::new(block, mass, 1000.0).unwrap();
+    let mut solver = FluidSolver::new(params, state, Boundary::empty()).unwrap();
+    while solver.time() < 0.1 {
+        solver.step().unwrap();
+    }
+    let expected = 9.81 * solver.time();
+    for v in solver.state().velocities() {
+        assert!(
+            (f64::from(v.length()) - expected).abs() < 1e-3 * expected,
+            "{v} vs free fall {expected}"
+        );
+    }
 }

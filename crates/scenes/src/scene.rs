@@ -1,0 +1,292 @@
+//! Scene descriptions, the built-in scenes, and `--set` overrides.
+
+use crate::SceneError;
+use serde::{Deserialize, Serialize};
+use springsph_fluid::FluidParams;
+
+/// Which metrics a scene computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SceneKind {
+    /// Still water: bottom pressure, density error, settling.
+    Hydrostatic,
+    /// Collapsing water column: surge front against experiments.
+    DamBreak,
+}
+
+/// Output cadence and content.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSettings {
+    /// Output frames (metrics rows and particle files) per simulated second.
+    pub fps: f64,
+    /// Write particle frames (`frames/*.vtu` + `frames.pvd`).
+    pub frames: bool,
+}
+
+/// A closed (or open-topped) box tank of wall particles around `[min, max]` (m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TankSettings {
+    /// Inner minimum corner (m).
+    pub min: [f32; 3],
+    /// Inner maximum corner (m).
+    pub max: [f32; 3],
+    /// Layers of wall particles.
+    pub wall_layers: u32,
+    /// No lid.
+    pub open_top: bool,
+    /// Multiplier (0–1) of `fluid.boundary_viscosity` on the floor (the −y face).
+    pub floor_friction: f32,
+    /// Multiplier (0–1) of `fluid.boundary_viscosity` on the other faces.
+    pub side_friction: f32,
+}
+
+/// A block of fluid particles filling `[min, max]` (m) at the fluid's spacing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockSettings {
+    /// Minimum corner (m).
+    pub min: [f32; 3],
+    /// Maximum corner (m).
+    pub max: [f32; 3],
+}
+
+/// A complete scene. Every field is a parameter that `--set` can change.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name, used for the default output folder.
+    pub name: String,
+    /// Which metrics apply.
+    pub kind: SceneKind,
+    /// One line saying what the scene shows.
+    pub description: String,
+    /// Simulated duration (s).
+    pub duration: f64,
+    /// Settling phase (s) at the start of the run during which velocities are damped.
+    pub settle_time: f64,
+    /// Velocity damping during the settling phase (1/s).
+    pub settle_damping: f32,
+    /// Output settings.
+    pub output: OutputSettings,
+    /// Fluid parameters.
+    pub fluid: FluidParams,
+    /// The tank.
+    pub tank: TankSettings,
+    /// The initial water.
+    pub water: BlockSettings,
+}
+
+/// Names of the built-in scenes.
+pub fn builtin_names() -> &'static [&'static str] {
+    &["dam-break", "hydrostatic"]
+}
+
+/// The built-in scene `name`.
+pub fn builtin(name: &str) -> Result<Scene, SceneError> {
+    match name {
+        "dam-break" => Ok(dam_break()),
+        "hydrostatic" => Ok(hydrostatic()),
+        _ => Err(SceneError::UnknownScene {
+            name: name.to_string(),
+            known: builtin_names().join(", "),
+        }),
+    }
+}
+
+/// Koshizuka & Oka 1996: a column of width L = 0.146 m and height 2L against the left wall of a
+/// 4L-long tank, released at t = 0. A slab 6 particles deep between free-slip walls stands in
+/// for the experiments' two-dimensional flow: its floor is no-slip (boundary viscosity = the
+/// fluid's), its side walls free-slip, so they do not slow the slab as they would not slow a
+/// wide channel.
+fn dam_break() -> Scene {
+    let l = 0.146f32;
+    let d = l / 20.0;
+    let mut fluid = FluidParams::water(d);
+    fluid.sound_speed = 30.0;
+    fluid.viscosity = 1.0;
+    fluid.boundary_viscosity = 1.0;
+    let depth = 6.0 * d;
+    Scene {
+        name: "dam-break".into(),
+        kind: SceneKind::DamBreak,
+        description: "collapsing water column (L = 0.146 m, 2L high) vs Koshizuka & Oka 1996 and Martin & Moyce 1952".into(),
+        duration: 0.28,
+        settle_time: 0.0,
+        settle_damping: 0.0,
+        output: OutputSettings {
+            fps: 100.0,
+            frames: true,
+        },
+        fluid,
+        tank: TankSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [4.0 * l, 0.4, depth],
+            wall_layers: 2,
+            open_top: false,
+            floor_friction: 1.0,
+            side_friction: 0.0,
+        },
+        water: BlockSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [l, 2.0 * l, depth],
+        },
+    }
+}
+
+/// Still water 0.2 m deep in a 0.1 m × 0.1 m tank, started from the hydrostatically compressed
+/// lattice and settled for 0.4 s with velocity damping (the free surface's first adjustment
+/// otherwise rings the column's undamped acoustic mode, period ≈ 4H/c); measured after that.
+fn hydrostatic() -> Scene {
+    let d = 0.01;
+    let mut fluid = FluidParams::water(d);
+    fluid.viscosity = 1.5;
+    fluid.sound_speed = 50.0;
+    Scene {
+        name: "hydrostatic".into(),
+        kind: SceneKind::Hydrostatic,
+        description: "still water 0.2 m deep: bottom pressure vs rho0 g H".into(),
+        duration: 1.0,
+        settle_time: 0.4,
+        settle_damping: 30.0,
+        output: OutputSettings {
+            fps: 20.0,
+            frames: true,
+        },
+        fluid,
+        tank: TankSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [0.1, 0.3, 0.1],
+            wall_layers: 2,
+            open_top: false,
+            floor_friction: 1.0,
+            side_friction: 1.0,
+        },
+        water: BlockSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [0.1, 0.2, 0.1],
+        },
+    }
+}
+
+impl Scene {
+    /// The scene as TOML.
+    pub fn to_toml(&self) -> Result<String, SceneError> {
+        toml::to_string(self).map_err(|e| SceneError::Invalid(e.to_string()))
+    }
+
+    /// Parses a scene from TOML text; `origin` names the source in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, SceneError> {
+        toml::from_str(text).map_err(|e| SceneError::Invalid(format!("{origin}: {e}")))
+    }
+
+    /// A copy with `key.path=value` applied. The key must exist; the value is parsed as TOML
+    /// (a bare word that is not valid TOML is taken as a string), and integers are accepted
+    /// where a float is expected. Several overrides may be given comma-separated only through
+    /// repeated calls.
+    pub fn with_override(&self, assignment: &str) -> Result<Self, SceneError> {
+        let (key, raw) = assignment
+            .split_once('=')
+            .map(|(k, v)| (k.trim(), v.trim()))
+            .filter(|(k, v)| !k.is_empty() && !v.is_empty())
+            .ok_or_else(|| SceneError::MalformedOverride(assignment.to_string()))?;
+        let mut root =
+            toml::Value::try_from(self).map_err(|e| SceneError::Invalid(e.to_string()))?;
+        let all_keys = key_paths(&root, "");
+        let mut node = &mut root;
+        for part in key.split('.') {
+            node = node
+                .as_table_mut()
+                .and_then(|t| t.get_mut(part))
+                .ok_or_else(|| SceneError::UnknownKey {
+                    key: key.to_string(),
+                    suggestion: nearest(key, &all_keys),
+                })?;
+        }
+        let mut value = parse_value(raw);
+        if let (toml::Value::Float(_), toml::Value::Integer(i)) = (&*node, &value) {
+            value = toml::Value::Float(*i as f64);
+        }
+        *node = value;
+        root.try_into().map_err(|e: toml::de::Error| {
+            SceneError::Invalid(format!("--set {key}: {}", e.message()))
+        })
+    }
+}
+
+fn parse_value(raw: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()))
+}
+
+/// Every key path of a TOML tree (tables and leaves).
+fn key_paths(value: &toml::Value, prefix: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(table) = value.as_table() {
+        for (k, v) in table {
+            let path = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            out.extend(key_paths(v, &path));
+            out.push(path);
+        }
+    }
+    out
+}
+
+fn nearest(key: &str, candidates: &[String]) -> Option<String> {
+    candidates
+        .iter()
+        .map(|c| (strsim::levenshtein(key, c), c))
+        .filter(|(d, c)| *d <= (c.len() / 3).max(2))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c.clone())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_round_trips_through_toml() {
+        for name in builtin_names() {
+            let scene = builtin(name).unwrap();
+            let text = scene.to_toml().unwrap();
+            assert_eq!(Scene::from_toml(&text, name).unwrap(), scene);
+        }
+    }
+
+    #[test]
+    fn overrides_change_values_and_reject_typos() {
+        let s = builtin("dam-break").unwrap();
+        let t = s.with_override("fluid.sound_speed=40").unwrap();
+        assert_eq!(t.fluid.sound_speed, 40.0);
+        let t = s
+            .with_override("fluid.time_step={ fixed = { dt = 1e-4 } }")
+            .unwrap();
+        assert!(matches!(
+            t.fluid.time_step,
+            springsph_fluid::TimeStepPolicy::Fixed { .. }
+        ));
+        match s.with_override("fluid.sound_sped=40") {
+            Err(SceneError::UnknownKey { suggestion, .. }) => {
+                assert_eq!(suggestion.as_deref(), Some("fluid.sound_speed"))
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            s.with_override("fluid.sound_speed=fast"),
+            Err(SceneError::Invalid(_))
+        ));
+        assert!(matches!(
+            s.with_override("duration"),
+            Err(SceneError::MalformedOverride(_))
+        ));
+        assert!(Scene::from_toml("name = 1", "x").is_err());
+    }
+}
