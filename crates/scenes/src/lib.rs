@@ -9,6 +9,24 @@
 //! `dam-break` (Koshizuka & Oka 1996 geometry: surge front against two published experiments,
 //! see [`validation`]).
 //!
+//! # Metrics in `summary.json`
+//! Every scene: the counts and timings of [`Summary`], `kinetic_energy_j`, `max_speed_m_s`,
+//! `max_density_error` and `mean_density_error` (compression `max(ρ − ρ0, 0)/ρ0` at the end;
+//! see `springsph_fluid::FluidDiagnostics`), `outside_tank_particles` and
+//! `max_outside_tank_particles` (fluid particles beyond the centres of the first wall layer,
+//! half a spacing behind the tank's inner faces; at the end and the most over the output frames).
+//!
+//! - `hydrostatic`: `bottom_pressure_pa` is the mean pressure of the bottom layer of fluid
+//!   particles (centres within one spacing of the floor), extrapolated to the floor by
+//!   `ρ0 g ȳ` (ȳ the layer's mean height), averaged over every step after the settling phase
+//!   (weighted by the step); `bottom_pressure_final_pa` is the same at the last step;
+//!   `expected_bottom_pressure_pa` = ρ0 g H with H the initial water depth;
+//!   `bottom_pressure_error` their relative difference.
+//! - `dam-break`: `front_positions`, `[T, Z]` per output frame with `T = t √(2g/L)` and
+//!   `Z = (x_max + d/2 − x_wall)/L`; `front_rms_error` (both experiments), `front_rms_error_ko`,
+//!   `front_rms_error_mm`: RMS of the relative error `(Z_sim − Z_exp)/Z_exp` over the
+//!   experimental points inside the simulated range, the simulated curve linearly interpolated.
+//!
 //! # Example
 //! ```no_run
 //! use springsph_scenes::{builtin, run, RunOptions};

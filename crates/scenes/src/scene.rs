@@ -183,8 +183,7 @@ impl Scene {
 
     /// A copy with `key.path=value` applied. The key must exist; the value is parsed as TOML
     /// (a bare word that is not valid TOML is taken as a string), and integers are accepted
-    /// where a float is expected. Several overrides may be given comma-separated only through
-    /// repeated calls.
+    /// where a float is expected. One assignment per call.
     pub fn with_override(&self, assignment: &str) -> Result<Self, SceneError> {
         let (key, raw) = assignment
             .split_once('=')
