@@ -1,11 +1,132 @@
 //! Mass-spring deformable bodies for springsph (paper eqs. 6–7).
 //!
-//! This crate will hold the SoA body state, springs built by a connection radius, the
-//! spring + damper force, fixed particles, and explicit and implicit (faer) integrators.
+//! - [`BodyState`]: structure-of-arrays particles (positions, velocities, masses, fixed flags,
+//!   stable ids, an external-force array that the coupling fills).
+//! - [`Springs`]: SoA springs `(i, j, rest length, k, d)` built by a connection radius
+//!   ([`Springs::by_radius`]: every pair closer than `h_spr` at rest), with a CSR adjacency
+//!   per particle ([`Springs::adjacency`]) that the coupling hands to the neighbour search as
+//!   its excluded-pair list.
+//! - [`shapes`]: box lattice, sheet (membrane of one or more layers), hemispherical shell;
+//!   masses from a specific gravity, `m = s · ρ_water · l0³` ([`shapes::particle_mass`]).
+//! - [`SoftBody`]: spring + damper forces (eq. 7) gathered per particle over the adjacency in
+//!   parallel (no atomics), gravity, external forces, fixed particles that never move, and two
+//!   integrators ([`Integrator`]): symplectic Euler that sub-steps automatically below the
+//!   stability bound `Δt < (2/ω)(√(1+ζ²) − ζ)` of the stiffest particle, and linearly implicit
+//!   backward Euler (Baraff & Witkin 1998) solved with faer's sparse Cholesky, whose symbolic
+//!   factorisation is reused while the spring topology is unchanged.
+//! - Actuation: rest lengths can change over time ([`Springs::rest_lengths_mut`]).
 //!
+//! Storage is `f32` like the rest of springsph; the implicit system is assembled and solved in
+//! `f64` (the paper's overdamped springs make it badly scaled), and diagnostics sum in `f64`.
+//!
+//! # Example: a hanging sheet under the paper's membrane parameters
 //! ```
-//! assert_eq!(springsph_softbody::CRATE, "springsph-softbody");
+//! use glam::Vec3;
+//! use springsph_softbody::{shapes, BodyParams, BodyState, Integrator, SoftBody, Springs};
+//!
+//! let l0 = 0.005;
+//! let points = shapes::sheet(Vec3::ZERO, 8, 8, 1, l0)?;
+//! let mass = shapes::particle_mass(1.1, l0)?;
+//! let mut state = BodyState::new(points, mass)?;
+//! // Fix the two edges along x.
+//! let fixed: Vec<usize> = (0..64).filter(|i| i % 8 == 0 || i % 8 == 7).collect();
+//! state.fix(&fixed)?;
+//! let springs = Springs::by_radius(state.positions(), 2.1 * l0, 30.0, 10.0)?;
+//! let params = BodyParams { integrator: Integrator::ImplicitEuler, ..BodyParams::default() };
+//! let mut body = SoftBody::new(state, springs, params)?;
+//! for _ in 0..10 {
+//!     body.step(1e-3)?; // a fluid-sized step, stable with the implicit integrator
+//! }
+//! assert!(body.state().positions().iter().all(|p| p.is_finite()));
+//! # Ok::<(), springsph_softbody::BodyError>(())
 //! ```
 
-/// The crate's name, for diagnostics.
-pub const CRATE: &str = "springsph-softbody";
+mod body;
+mod implicit;
+pub mod shapes;
+mod springs;
+mod state;
+
+pub use body::{BodyParams, Integrator, SoftBody, StepReport};
+pub use springs::Springs;
+pub use state::BodyState;
+
+use springsph_neighbors::SearchError;
+
+/// Errors of the softbody crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BodyError {
+    /// A parameter outside its valid range.
+    #[error("invalid parameter `{name}` = {value}: {rule}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule broken.
+        rule: &'static str,
+    },
+    /// Arrays of different lengths, or an index out of range.
+    #[error("`{name}`: expected {expected}, found {found}")]
+    SizeMismatch {
+        /// What.
+        name: &'static str,
+        /// Expected size (or bound).
+        expected: usize,
+        /// Found.
+        found: usize,
+    },
+    /// The explicit integrator would need more sub-steps than allowed.
+    #[error("explicit integration needs {needed} sub-steps for dt = {dt} s (limit {limit}); use the implicit integrator or a smaller dt")]
+    TooManySubsteps {
+        /// Sub-steps needed.
+        needed: u64,
+        /// Allowed.
+        limit: u32,
+        /// The step asked for (s).
+        dt: f32,
+    },
+    /// The implicit system could not be factorised.
+    #[error("implicit solve failed: {0}")]
+    Solver(String),
+    /// A non-finite value appeared.
+    #[error("non-finite {quantity} of body particle {index} (id {id})")]
+    Diverged {
+        /// Which quantity.
+        quantity: &'static str,
+        /// The particle index.
+        index: usize,
+        /// Its stable id.
+        id: u32,
+    },
+    /// From the neighbour search.
+    #[error(transparent)]
+    Search(#[from] SearchError),
+}
+
+pub(crate) fn check_positive(name: &'static str, value: f32) -> Result<(), BodyError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(BodyError::InvalidParameter {
+            name,
+            value: f64::from(value),
+            rule: "must be finite and > 0",
+        })
+    }
+}
+
+pub(crate) fn check_non_negative(name: &'static str, value: f32) -> Result<(), BodyError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(BodyError::InvalidParameter {
+            name,
+            value: f64::from(value),
+            rule: "must be finite and >= 0",
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;
