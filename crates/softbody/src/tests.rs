@@ -153,6 +153,7 @@ fn undamped_explicit_energy_stays_bounded_at_half_the_stability_limit() {
     let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
     let (first, last) = (mean(&energies[..1000]), mean(&energies[9000..]));
     let drift = (last - first).abs() / first;
+    eprintln!("undamped explicit, dt = 0.5 × limit, 10,000 steps: energy drift {drift:.2e}");
     assert!(drift < 0.01, "energy drift {drift}");
     let peak = energies.iter().cloned().fold(0.0, f64::max);
     assert!(
@@ -344,4 +345,21 @@ fn bad_input_is_an_error() {
     assert!(body.step(0.0).is_err());
     assert!(shapes::hemisphere(Vec3::ZERO, 0.01, 0.1).is_err());
     assert!(shapes::sheet(Vec3::ZERO, 0, 3, 1, 0.1).is_err());
+}
+
+#[test]
+fn shortening_rest_lengths_contracts_the_body() {
+    // Actuation: halve the rest length of a free two-particle spring; it settles at the new one.
+    let state = BodyState::new(vec![Vec3::ZERO, Vec3::new(0.02, 0.0, 0.0)], 1e-3).unwrap();
+    let springs = Springs::from_pairs(2, &[(0, 1)], vec![0.02], vec![50.0], vec![0.5]).unwrap();
+    let mut body = SoftBody::new(state, springs, no_gravity(Integrator::ImplicitEuler)).unwrap();
+    body.springs_mut().rest_lengths_mut()[0] = 0.01;
+    for _ in 0..500 {
+        body.step(1e-3).unwrap();
+    }
+    let p = body.state().positions();
+    let length = (p[1] - p[0]).length();
+    assert!((length - 0.01).abs() < 1e-4, "length {length}");
+    // The pair contracted about its fixed centre of mass.
+    assert!(((p[0] + p[1]) * 0.5 - Vec3::new(0.01, 0.0, 0.0)).length() < 1e-5);
 }
