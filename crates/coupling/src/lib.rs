@@ -1,9 +1,328 @@
-//! Fluid–body coupling for springsph: the paper's spring-aware bucket search and length-ratio
-//! density threshold (eqs. 8–10), wiring `springsph-fluid` and `springsph-softbody` together.
+//! Fluid–body coupling for springsph: the contribution of Hirato & Kawaguchi 2009.
 //!
+//! [`CoupledSimulation`] steps a [`FluidSolver`] and a [`SoftBody`] together:
+//! 1. **Length-ratio density threshold** (paper eqs. 8–10, [`length_ratios`]): for each body
+//!    particle `L_len = Σ_q (r0_q/|r_q|) W_len / Σ_q W_len` with `W_len = 1/r0_q` over its
+//!    springs, `L_dens = L_len³` clamped to `[min, max]`, and its rest density (the threshold
+//!    above which it pushes back) is `L_dens` times the base. A stretched body (`L < 1`) gets a
+//!    lower threshold, more pressure: a "larger" particle that keeps fluid from slipping through
+//!    the widened gaps. Switch it off with `length_ratio_threshold = false`.
+//! 2. **Spring-aware search**: the body set's neighbour search excludes every pair joined by a
+//!    spring ([`springsph_neighbors::PairFilter`] from the spring adjacency), so such pairs
+//!    interact only through their spring.
+//! 3. Fluid and body particles interact through the SPH density, pressure and viscosity terms
+//!    ([`FluidSolver::step_with_partners`]), forces equal and opposite; the forces on the body
+//!    become its external forces for the body's own integrator, stepped with the fluid's `dt`.
+//!    In the SPH sums a body particle counts as `ψ_b = ρ0 V_b` with Akinci volumes
+//!    ([`body_volumes`]); spring partners count in each other's density (so a stretched body
+//!    reads a lower density) but never push each other.
+//!
+//! Only what a simulation holds is computed: without bodies it is the fluid step alone, without
+//! fluid the body step alone.
+//!
+//! **Defaults and why.** `L_dens` is clamped to `[1/2³, 1]`: the OCR of the paper mentions
+//! `1/2³` by eq. 10, read here as "no extra help past twice the rest length"; the upper bound
+//! 1 keeps a compressed body at least as tight as at rest (raising its threshold would shrink
+//! its particles where they are already packed). The base rest density of body particles is
+//! the fluid's rest density. Body particles (spacing l0 half the fluid's, as in the paper) use
+//! the fluid's support radius, so every pair, mixed or not, uses one kernel and one symmetric
+//! pair form; their physical mass (specific gravity × ρ_water × l0³) is their inertia in the
+//! body integrator, their SPH mass is `ψ_b`.
+//!
+//! # Example
 //! ```
-//! assert_eq!(springsph_coupling::CRATE, "springsph-coupling");
+//! use springsph_coupling::length_ratios;
+//! use springsph_softbody::{shapes, Springs};
+//! use glam::Vec3;
+//!
+//! let points = shapes::sheet(Vec3::ZERO, 4, 4, 1, 0.005)?;
+//! let springs = Springs::by_radius(&points, 0.0105, 30.0, 10.0)?;
+//! // At rest every length ratio is exactly 1.
+//! assert!(length_ratios(&springs, &points).iter().all(|&l| l == 1.0));
+//! // Stretched uniformly by 2, every ratio is 1/2.
+//! let stretched: Vec<Vec3> = points.iter().map(|p| *p * 2.0).collect();
+//! assert!(length_ratios(&springs, &stretched).iter().all(|&l| (l - 0.5).abs() < 1e-6));
+//! # Ok::<(), springsph_softbody::BodyError>(())
 //! ```
 
-/// The crate's name, for diagnostics.
-pub const CRATE: &str = "springsph-coupling";
+use glam::Vec3;
+use springsph_fluid::{FluidError, FluidSolver, PartnerParticles, StepReport};
+use springsph_neighbors::PairFilter;
+use springsph_softbody::{BodyError, SoftBody, Springs};
+
+/// Errors of the coupled step.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CouplingError {
+    /// From the fluid.
+    #[error(transparent)]
+    Fluid(#[from] FluidError),
+    /// From the body.
+    #[error(transparent)]
+    Body(#[from] BodyError),
+    /// From the neighbour search (building the spring filter).
+    #[error(transparent)]
+    Search(#[from] springsph_neighbors::SearchError),
+    /// A parameter out of range.
+    #[error("invalid coupling parameter `{name}` = {value}: {rule}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule broken.
+        rule: &'static str,
+    },
+}
+
+/// Coupling parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CouplingParams {
+    /// Use the length-ratio density threshold (paper eqs. 8–10); `false` is the method without it.
+    pub length_ratio_threshold: bool,
+    /// Lower clamp of `L_dens` (default 1/8).
+    pub min_length_ratio_density: f32,
+    /// Upper clamp of `L_dens` (default 1).
+    pub max_length_ratio_density: f32,
+    /// Base rest density of body particles (kg/m³), scaled by `L_dens`.
+    pub body_rest_density: f32,
+    /// Time step (s) when there is no fluid to choose one.
+    pub body_only_dt: f32,
+    /// Let body particles that are not spring partners push each other through SPH pressure
+    /// (self-collision, collisions between bodies). Off by default: within one stretched
+    /// membrane it turns the lowered thresholds into in-plane repulsion that stretches the
+    /// membrane further (measured: max stretch 3.5 against 1.8 in `membrane`).
+    pub body_self_pressure: bool,
+}
+
+impl Default for CouplingParams {
+    fn default() -> Self {
+        Self {
+            length_ratio_threshold: true,
+            min_length_ratio_density: 0.125,
+            max_length_ratio_density: 1.0,
+            body_rest_density: 1000.0,
+            body_only_dt: 1e-3,
+            body_self_pressure: false,
+        }
+    }
+}
+
+impl CouplingParams {
+    fn validate(&self) -> Result<(), CouplingError> {
+        let positive = |name, v: f32| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(CouplingError::InvalidParameter {
+                    name,
+                    value: f64::from(v),
+                    rule: "must be finite and > 0",
+                })
+            }
+        };
+        positive("min_length_ratio_density", self.min_length_ratio_density)?;
+        positive("max_length_ratio_density", self.max_length_ratio_density)?;
+        positive("body_rest_density", self.body_rest_density)?;
+        positive("body_only_dt", self.body_only_dt)?;
+        if self.min_length_ratio_density > self.max_length_ratio_density {
+            return Err(CouplingError::InvalidParameter {
+                name: "min_length_ratio_density",
+                value: f64::from(self.min_length_ratio_density),
+                rule: "must not exceed max_length_ratio_density",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// `L_len` of every particle (eqs. 8–9): `Σ_q (r0/|r|)(1/r0) / Σ_q (1/r0)` over its springs
+/// with a positive rest length, i.e. `Σ 1/|r| / Σ 1/r0`; exactly 1 at rest (same terms above
+/// and below), 1 for particles without springs, and large (clamped later) for coincident ends.
+pub fn length_ratios(springs: &Springs, positions: &[Vec3]) -> Vec<f32> {
+    (0..springs.particle_count())
+        .map(|i| {
+            let (mut current, mut rest) = (0.0f64, 0.0f64);
+            for (&q, &s) in springs.partners(i).iter().zip(springs.spring_indices(i)) {
+                let r0 = springs.rest_lengths()[s as usize];
+                if r0 <= 0.0 {
+                    continue;
+                }
+                let r0 = f64::from(r0);
+                let length = f64::from((positions[i] - positions[q as usize]).length());
+                current += (r0 / length.max(1e-12 * r0)) / r0;
+                rest += 1.0 / r0;
+            }
+            if rest > 0.0 {
+                (current / rest) as f32
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
+/// SPH volumes of body particles at rest, after Akinci et al. 2012:
+/// `V_b = 1 / Σ_b' W(x_b − x_b')` over all body particles within the support (`b` included). A
+/// thin body (a membrane of one layer) gets the volume that makes a fluid particle resting on it
+/// see about the rest density, as a solid boundary would; its physical mass only enters the
+/// body's own dynamics.
+pub fn body_volumes(positions: &[Vec3], support_radius: f32) -> Result<Vec<f32>, CouplingError> {
+    use springsph_kernels::{Poly6, SmoothingKernel};
+    let poly6 = Poly6::new(support_radius).map_err(|_| CouplingError::InvalidParameter {
+        name: "support_radius",
+        value: f64::from(support_radius),
+        rule: "must be finite and > 0",
+    })?;
+    let mut search = springsph_neighbors::NeighborSearch::new(support_radius)?;
+    let set = search.add_set();
+    search.enable_search(set, &[set])?;
+    search.update(&[positions])?;
+    let list = search.neighbors(set, set)?;
+    let w0 = poly6.value_r2(0.0);
+    Ok((0..positions.len())
+        .map(|b| {
+            let sum: f32 = list
+                .neighbors(b)
+                .iter()
+                .map(|&c| poly6.value(positions[b] - positions[c as usize]))
+                .sum();
+            1.0 / (w0 + sum)
+        })
+        .collect())
+}
+
+/// A fluid and a set of bodies stepped together (either may be absent).
+#[derive(Debug)]
+pub struct CoupledSimulation {
+    fluid: Option<FluidSolver>,
+    body: Option<SoftBody>,
+    params: CouplingParams,
+    length_ratio_density: Vec<f32>,
+    rest_densities: Vec<f32>,
+    volumes: Vec<f32>,
+    time: f64,
+    steps: u64,
+}
+
+impl CoupledSimulation {
+    /// Couples `fluid` and `body`; with both present, the fluid's search gets the body set
+    /// with the spring adjacency as its pair filter.
+    pub fn new(
+        mut fluid: Option<FluidSolver>,
+        body: Option<SoftBody>,
+        params: CouplingParams,
+    ) -> Result<Self, CouplingError> {
+        params.validate()?;
+        let mut volumes = Vec::new();
+        if let (Some(fluid), Some(body)) = (fluid.as_mut(), body.as_ref()) {
+            volumes = body_volumes(body.state().positions(), fluid.params().support_radius)?;
+            let springs = body.springs();
+            let filter = PairFilter::from_csr(springs.adjacency_offsets(), springs.adjacency())?;
+            fluid.enable_partners(Some(filter))?;
+        }
+        let n = body.as_ref().map_or(0, |b| b.state().len());
+        Ok(Self {
+            fluid,
+            body,
+            params,
+            length_ratio_density: vec![1.0; n],
+            rest_densities: vec![params.body_rest_density; n],
+            volumes,
+            time: 0.0,
+            steps: 0,
+        })
+    }
+
+    /// The fluid, if any.
+    pub fn fluid(&self) -> Option<&FluidSolver> {
+        self.fluid.as_ref()
+    }
+    /// The fluid, for edits (e.g. settling damping).
+    pub fn fluid_mut(&mut self) -> Option<&mut FluidSolver> {
+        self.fluid.as_mut()
+    }
+    /// The body, if any.
+    pub fn body(&self) -> Option<&SoftBody> {
+        self.body.as_ref()
+    }
+    /// The body, for actuation (rest lengths) or edits.
+    pub fn body_mut(&mut self) -> Option<&mut SoftBody> {
+        self.body.as_mut()
+    }
+    /// The parameters.
+    pub fn params(&self) -> &CouplingParams {
+        &self.params
+    }
+    /// `L_dens` of each body particle from the last step (1 when the threshold is off).
+    pub fn length_ratio_densities(&self) -> &[f32] {
+        &self.length_ratio_density
+    }
+    /// Rest density (density threshold) of each body particle from the last step (kg/m³).
+    pub fn body_rest_densities(&self) -> &[f32] {
+        &self.rest_densities
+    }
+    /// SPH volumes of the body particles (see [`body_volumes`]).
+    pub fn body_volumes(&self) -> &[f32] {
+        &self.volumes
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// One coupled step; returns the time step taken (s).
+    pub fn step(&mut self) -> Result<f32, CouplingError> {
+        let dt = match (self.fluid.as_mut(), self.body.as_mut()) {
+            (Some(fluid), None) => fluid.step()?.dt,
+            (None, Some(body)) => {
+                let dt = self.params.body_only_dt;
+                body.step(dt)?;
+                dt
+            }
+            (None, None) => self.params.body_only_dt,
+            (Some(fluid), Some(body)) => {
+                if self.params.length_ratio_threshold {
+                    let ratios = length_ratios(body.springs(), body.state().positions());
+                    let (lo, hi) = (
+                        self.params.min_length_ratio_density,
+                        self.params.max_length_ratio_density,
+                    );
+                    for ((l_dens, rest), l) in self
+                        .length_ratio_density
+                        .iter_mut()
+                        .zip(self.rest_densities.iter_mut())
+                        .zip(ratios)
+                    {
+                        *l_dens = (l * l * l).clamp(lo, hi);
+                        *rest = *l_dens * self.params.body_rest_density;
+                    }
+                }
+                let state = body.state();
+                let springs = body.springs();
+                let report: StepReport = fluid.step_with_partners(PartnerParticles {
+                    positions: state.positions(),
+                    velocities: state.velocities(),
+                    volumes: &self.volumes,
+                    rest_densities: &self.rest_densities,
+                    bonded: Some((springs.adjacency_offsets(), springs.adjacency())),
+                    self_interaction: self.params.body_self_pressure,
+                })?;
+                body.state_mut()
+                    .external_forces_mut()
+                    .copy_from_slice(fluid.partner_forces());
+                body.step(report.dt)?;
+                report.dt
+            }
+        };
+        self.time += f64::from(dt);
+        self.steps += 1;
+        Ok(dt)
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -38,12 +38,14 @@
 
 mod boundary;
 mod params;
+mod partner;
 pub mod sampling;
 mod solver;
 mod state;
 
 pub use boundary::Boundary;
 pub use params::{EquationOfState, FluidParams, PressureForce, TimeStepPolicy};
+pub use partner::PartnerParticles;
 pub use solver::{FluidDiagnostics, FluidSolver, StepLimit, StepReport};
 pub use state::FluidState;
 

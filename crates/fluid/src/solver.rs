@@ -9,7 +9,10 @@ use rayon::prelude::*;
 use springsph_kernels::{
     KernelGradient, KernelLaplacian, Poly6, SmoothingKernel, Spiky, Viscosity,
 };
-use springsph_neighbors::{NeighborList, NeighborSearch, SetId};
+use springsph_neighbors::{NeighborList, NeighborSearch, PairFilter, SetId};
+
+use crate::partner::PartnerView;
+use crate::PartnerParticles;
 
 /// What limited a step's size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,10 +60,10 @@ pub struct FluidDiagnostics {
 
 /// The kernels a WCSPH step uses, built once for the support radius.
 #[derive(Debug, Clone, Copy)]
-struct Kernels {
-    poly6: Poly6,
-    spiky: Spiky,
-    viscosity: Viscosity,
+pub(crate) struct Kernels {
+    pub(crate) poly6: Poly6,
+    pub(crate) spiky: Spiky,
+    pub(crate) viscosity: Viscosity,
 }
 
 /// A weakly compressible SPH fluid in a static boundary. See the crate documentation.
@@ -78,6 +81,7 @@ pub struct FluidSolver {
     wall_densities: Vec<f32>,
     wall_pressures: Vec<f32>,
     velocity_damping: f32,
+    partners: Option<crate::partner::PartnerSet>,
     time: f64,
     steps: u64,
 }
@@ -132,6 +136,7 @@ impl FluidSolver {
             wall_base_density,
             wall_pressures: vec![0.0; n_walls],
             velocity_damping: 0.0,
+            partners: None,
             time: 0.0,
             steps: 0,
         })
@@ -155,6 +160,43 @@ impl FluidSolver {
     /// The walls.
     pub fn boundary(&self) -> &Boundary {
         &self.boundary
+    }
+
+    /// Registers partner (body) particles: from now on steps take them with
+    /// [`step_with_partners`](Self::step_with_partners). `filter` excludes pairs among the
+    /// partners from each other's neighbours: the paper's spring-aware search, fed with the
+    /// spring adjacency.
+    pub fn enable_partners(&mut self, filter: Option<PairFilter>) -> Result<(), FluidError> {
+        if self.partners.is_some() {
+            return Err(FluidError::InvalidParameter {
+                name: "partners",
+                value: 0.0,
+                rule: "already enabled",
+            });
+        }
+        let set = self.search.add_set();
+        self.search.enable_search(self.fluid_set, &[set])?;
+        self.search
+            .enable_search(set, &[self.fluid_set, set, self.wall_set])?;
+        self.search.set_pair_filter(set, filter)?;
+        self.partners = Some(crate::partner::PartnerSet::new(set));
+        Ok(())
+    }
+
+    /// Densities (kg/m³) of the partner particles from the last step.
+    pub fn partner_densities(&self) -> &[f32] {
+        self.partners.as_ref().map_or(&[], |p| &p.densities)
+    }
+
+    /// Pressures (Pa) of the partner particles from the last step.
+    pub fn partner_pressures(&self) -> &[f32] {
+        self.partners.as_ref().map_or(&[], |p| &p.pressures)
+    }
+
+    /// SPH forces (N) on the partner particles from the last step: pressure and viscosity from
+    /// fluid and non-excluded partners, wall pressure and contact. No gravity.
+    pub fn partner_forces(&self) -> &[Vec3] {
+        self.partners.as_ref().map_or(&[], |p| &p.forces)
     }
 
     /// Sets a uniform velocity damping `γ` (1/s, ≥ 0): each step multiplies velocities by
@@ -186,18 +228,90 @@ impl FluidSolver {
         self.steps
     }
 
-    /// Advances the fluid by one step.
+    /// Advances the fluid by one step. Fails if partner particles were enabled: use
+    /// [`step_with_partners`](Self::step_with_partners) then.
     pub fn step(&mut self) -> Result<StepReport, FluidError> {
+        if self.partners.is_some() {
+            return Err(FluidError::InvalidParameter {
+                name: "partners",
+                value: 0.0,
+                rule: "partners are enabled: call step_with_partners",
+            });
+        }
+        self.step_impl(None)
+    }
+
+    /// Advances the fluid by one step together with the partner (body) particles, which act
+    /// as SPH particles of their own mass and rest density; afterwards
+    /// [`partner_forces`](Self::partner_forces) holds the SPH forces on them, equal and
+    /// opposite to theirs on the fluid. The partners themselves are not moved.
+    pub fn step_with_partners(
+        &mut self,
+        partners: PartnerParticles<'_>,
+    ) -> Result<StepReport, FluidError> {
+        self.step_impl(Some(partners))
+    }
+
+    fn step_impl(
+        &mut self,
+        partners: Option<PartnerParticles<'_>>,
+    ) -> Result<StepReport, FluidError> {
         self.state.validate()?;
+        let partner_positions: &[Vec3] = match (&self.partners, &partners) {
+            (Some(_), Some(p)) => {
+                p.validate()?;
+                p.positions
+            }
+            (None, None) => &[],
+            (None, Some(_)) => {
+                return Err(FluidError::InvalidParameter {
+                    name: "partners",
+                    value: 0.0,
+                    rule: "call enable_partners before step_with_partners",
+                })
+            }
+            (Some(_), None) => unreachable!("step() refuses this case"),
+        };
         let interval = u64::from(self.params.reorder_interval);
         if interval > 0 && self.steps > 0 && self.steps % interval == 0 {
             let perm = self.search.cell_order(self.fluid_set)?;
             self.state.permute(&perm)?;
         }
-        self.search
-            .update(&[&self.state.positions, self.boundary.positions()])?;
+        match self.partners.as_ref().map(|p| p.set) {
+            Some(_) => self.search.update(&[
+                &self.state.positions,
+                self.boundary.positions(),
+                partner_positions,
+            ])?,
+            None => self
+                .search
+                .update(&[&self.state.positions, self.boundary.positions()])?,
+        }
         let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
         let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
+        if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
+            crate::partner::partner_density_and_pressure(
+                &self.params,
+                &self.kernels,
+                &self.state,
+                &self.boundary,
+                &self.search,
+                (self.fluid_set, self.wall_set),
+                partner,
+                input,
+            )?;
+        }
+        let view = match (&self.partners, &partners) {
+            (Some(partner), Some(input)) => Some(PartnerView {
+                lists: self.search.neighbors(self.fluid_set, partner.set)?,
+                positions: input.positions,
+                velocities: input.velocities,
+                masses: &partner.masses,
+                densities: &partner.densities,
+                pressures: &partner.pressures,
+            }),
+            _ => None,
+        };
         density_and_pressure(
             &self.params,
             &self.kernels,
@@ -205,6 +319,7 @@ impl FluidSolver {
             &self.boundary,
             fluid_lists,
             wall_lists,
+            view,
         );
         wall_density_and_pressure(
             &self.params,
@@ -227,7 +342,24 @@ impl FluidSolver {
             },
             fluid_lists,
             wall_lists,
+            view,
         );
+        if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
+            crate::partner::partner_forces(
+                &self.params,
+                &self.kernels,
+                &self.state,
+                Walls {
+                    boundary: &self.boundary,
+                    densities: &self.wall_densities,
+                    pressures: &self.wall_pressures,
+                },
+                &self.search,
+                (self.fluid_set, self.wall_set),
+                partner,
+                input,
+            )?;
+        }
         let (dt, limit) = self.choose_dt();
         integrate(&mut self.state, dt, self.velocity_damping);
         self.time += f64::from(dt);
@@ -376,7 +508,7 @@ fn density_for_pressure(params: &FluidParams, p: f32, rest_density: f32) -> f32 
 
 /// The state equation with per-particle rest density.
 #[inline(always)]
-fn pressure(params: &FluidParams, density: f32, rest_density: f32) -> f32 {
+pub(crate) fn pressure(params: &FluidParams, density: f32, rest_density: f32) -> f32 {
     let c2 = params.sound_speed * params.sound_speed;
     let p = match params.equation_of_state {
         EquationOfState::Linear => c2 * (density - rest_density),
@@ -395,10 +527,10 @@ fn pressure(params: &FluidParams, density: f32, rest_density: f32) -> f32 {
 }
 
 /// The walls as the force pass sees them.
-struct Walls<'a> {
-    boundary: &'a Boundary,
-    densities: &'a [f32],
-    pressures: &'a [f32],
+pub(crate) struct Walls<'a> {
+    pub(crate) boundary: &'a Boundary,
+    pub(crate) densities: &'a [f32],
+    pub(crate) pressures: &'a [f32],
 }
 
 /// Wall densities `ρ_b = ρ0 Σ_b' V_b' W_bb' + Σ_i m_i W_bi` and wall pressures, the larger of
@@ -465,6 +597,7 @@ fn density_and_pressure(
     boundary: &Boundary,
     fluid_lists: &NeighborList,
     wall_lists: &NeighborList,
+    partners: Option<PartnerView<'_>>,
 ) {
     let FluidState {
         positions,
@@ -495,6 +628,12 @@ fn density_and_pressure(
                 wall += wall_volumes[b] * poly6.value(x - wall_positions[b]);
             }
             rho += rest_densities[i] * wall;
+            if let Some(partner) = &partners {
+                for &b in partner.lists.neighbors(i) {
+                    let b = b as usize;
+                    rho += partner.masses[b] * poly6.value(x - partner.positions[b]);
+                }
+            }
             *density = rho;
             *p = pressure(params, rho, rest_densities[i]);
         });
@@ -511,6 +650,7 @@ fn accelerations(
     walls: Walls<'_>,
     fluid_lists: &NeighborList,
     wall_lists: &NeighborList,
+    partners: Option<PartnerView<'_>>,
 ) {
     let FluidState {
         positions,
@@ -567,6 +707,20 @@ fn accelerations(
                 pressure_sum += spiky.gradient(r) * pair(masses[j], densities[j], pressures[j]);
                 if mu > 0.0 {
                     viscous_sum += (velocities[j] - v) * (m_over_rho * viscosity.laplacian(r));
+                }
+            }
+            // Partner (body) particles: like fluid neighbours, with their own mass, density and
+            // pressure; the forces on them are computed symmetrically in `partner.rs`.
+            if let Some(partner) = &partners {
+                for &b in partner.lists.neighbors(i) {
+                    let b = b as usize;
+                    let r = x - partner.positions[b];
+                    let (m_b, rho_b) = (partner.masses[b], partner.densities[b]);
+                    pressure_sum += spiky.gradient(r) * pair(m_b, rho_b, partner.pressures[b]);
+                    if mu > 0.0 {
+                        viscous_sum +=
+                            (partner.velocities[b] - v) * (m_b / rho_b * viscosity.laplacian(r));
+                    }
                 }
             }
             // Walls: mass ψ_b = ρ0_i V_b, their own density and pressure.

@@ -5,9 +5,11 @@
 //! error that names the nearest valid one), and [`run`] simulates it, writing
 //! `summary.json`, `metrics.csv` and ParaView frames into an output folder.
 //!
-//! Scenes now: `hydrostatic` (still water in a tank: bottom pressure against ρ0 g H) and
+//! Scenes now: `hydrostatic` (still water in a tank: bottom pressure against ρ0 g H),
 //! `dam-break` (Koshizuka & Oka 1996 geometry: surge front against two published experiments,
-//! see [`validation`]).
+//! see [`validation`]) and `membrane` (the paper's Fig. 2, fluid and a mass-spring membrane
+//! coupled by `springsph-coupling`; `coupling.length_ratio_threshold=false` is the method
+//! without the paper's threshold).
 //!
 //! # Metrics in `summary.json`
 //! Every scene: the counts and timings of [`Summary`], `kinetic_energy_j`, `max_speed_m_s`,
@@ -22,6 +24,13 @@
 //!   (weighted by the step); `bottom_pressure_final_pa` is the same at the last step;
 //!   `expected_bottom_pressure_pa` = ρ0 g H with H the initial water depth;
 //!   `bottom_pressure_error` their relative difference.
+//! - scenes with a body (`membrane`): `penetrated_fluid_particles` (fluid particles below
+//!   the body: below the lowest body particle within a horizontal distance of 3 l0 — or below
+//!   the lowest body particle of all where none is that close — by more than l0/2; for the
+//!   membrane, whose rim spans the tank, that is fluid that went through it), its maximum over
+//!   the output frames `max_penetrated_fluid_particles`, `max_body_stretch` (largest
+//!   `|r|/r0` over springs and frames), `min_length_ratio_density` and
+//!   `max_length_ratio_density` (extremes of `L_dens` over the run), `length_ratio_threshold`.
 //! - `dam-break`: `front_positions`, `[T, Z]` per output frame with `T = t √(2g/L)` and
 //!   `Z = (x_max + d/2 − x_wall)/L`; `front_rms_error` (both experiments), `front_rms_error_ko`,
 //!   `front_rms_error_mm`: RMS of the relative error `(Z_sim − Z_exp)/Z_exp` over the
@@ -52,7 +61,8 @@ pub mod validation;
 
 pub use runner::{run, Progress, RunOptions, Summary};
 pub use scene::{
-    builtin, builtin_names, BlockSettings, OutputSettings, Scene, SceneKind, TankSettings,
+    builtin, builtin_names, BlockSettings, BodyIntegrator, BodySettings, BodyShape,
+    CouplingSettings, FixedParticles, OutputSettings, Scene, SceneKind, TankSettings,
 };
 
 use std::path::PathBuf;
@@ -85,6 +95,12 @@ pub enum SceneError {
     /// From the fluid solver.
     #[error(transparent)]
     Fluid(#[from] springsph_fluid::FluidError),
+    /// From the bodies.
+    #[error(transparent)]
+    Body(#[from] springsph_softbody::BodyError),
+    /// From the coupling.
+    #[error(transparent)]
+    Coupling(#[from] springsph_coupling::CouplingError),
     /// A file could not be written or read.
     #[error("{path}: {message}")]
     Io {

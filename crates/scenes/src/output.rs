@@ -16,6 +16,7 @@ use vtkio::Vtk;
 #[repr(u8)]
 pub(crate) enum ParticleKind {
     Fluid = 0,
+    Body = 1,
     Wall = 2,
 }
 
@@ -27,6 +28,8 @@ pub(crate) struct FrameData<'a> {
     pub pressures: Option<&'a [f32]>,
     pub ids: Option<&'a [u32]>,
     pub kind: ParticleKind,
+    /// Further per-particle scalars by name (e.g. `length_ratio_density`, `stretch`).
+    pub extras: &'a [(&'a str, &'a [f32])],
 }
 
 fn flatten(v: &[Vec3]) -> Vec<f32> {
@@ -52,6 +55,11 @@ pub(crate) fn write_vtu(path: &Path, data: &FrameData<'_>) -> Result<(), SceneEr
     if let Some(p) = data.pressures {
         point.push(Attribute::DataArray(
             DataArray::scalars("pressure", 1).with_data(p.to_vec()),
+        ));
+    }
+    for (name, values) in data.extras {
+        point.push(Attribute::DataArray(
+            DataArray::scalars(*name, 1).with_data(values.to_vec()),
         ));
     }
     if let Some(ids) = data.ids {

@@ -2,11 +2,14 @@
 
 use crate::output::{write_pvd, write_vtu, CsvTable, FrameData, ParticleKind};
 use crate::validation::front_rms_error;
+use crate::{BodyIntegrator, BodySettings, BodyShape, FixedParticles};
 use crate::{Scene, SceneError, SceneKind};
 use glam::Vec3;
 use serde::Serialize;
 use serde_json::{json, Value};
+use springsph_coupling::{CoupledSimulation, CouplingParams};
 use springsph_fluid::{sampling, Boundary, FluidSolver, FluidState};
+use springsph_softbody::{shapes, BodyParams, BodyState, Integrator, SoftBody, Springs};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -228,17 +231,27 @@ fn run_in_pool(
         column_width: scene.water.max[0] - scene.water.min[0],
         water_height: scene.water.max[1] - scene.water.min[1],
     };
-    let mut solver = FluidSolver::new(params, state, boundary)?;
+    let solver = FluidSolver::new(params, state, boundary)?;
+    let body = scene.body.as_ref().map(build_body).transpose()?;
+    let body_spacing = scene.body.as_ref().map_or(d, |b| b.spacing);
+    let coupling = CouplingParams {
+        length_ratio_threshold: scene.coupling.length_ratio_threshold,
+        min_length_ratio_density: scene.coupling.min_length_ratio_density,
+        max_length_ratio_density: scene.coupling.max_length_ratio_density,
+        body_rest_density: scene.fluid.rest_density,
+        ..CouplingParams::default()
+    };
+    let mut sim = CoupledSimulation::new(Some(solver), body, coupling)?;
     if !(scene.settle_time.is_finite() && scene.settle_time >= 0.0) {
         return Err(SceneError::Invalid(format!(
             "settle_time must be >= 0 s, got {}",
             scene.settle_time
         )));
     }
-    solver.set_velocity_damping(scene.settle_damping)?;
+    fluid_mut(&mut sim).set_velocity_damping(scene.settle_damping)?;
     let mut settling = scene.settle_time > 0.0;
     if !settling {
-        solver.set_velocity_damping(0.0)?;
+        fluid_mut(&mut sim).set_velocity_damping(0.0)?;
     }
     let mut settled_bottom_pressure = (0.0f64, 0usize);
     let mut settled_time = 0.0f64;
@@ -248,7 +261,7 @@ fn run_in_pool(
     let frames_dir = out.join("frames");
     if scene.output.frames {
         std::fs::create_dir_all(&frames_dir).map_err(|e| SceneError::io(&frames_dir, e))?;
-        let b = solver.boundary();
+        let b = fluid_of(&sim).boundary();
         write_vtu(
             &out.join("walls.vtu"),
             &FrameData {
@@ -258,28 +271,32 @@ fn run_in_pool(
                 pressures: None,
                 ids: None,
                 kind: ParticleKind::Wall,
+                extras: &[],
             },
         )?;
     }
 
-    let fluid_particles = solver.state().len();
+    let fluid_particles = fluid_of(&sim).state().len();
     let started = Instant::now();
     let mut metrics = CsvTable::default();
     let mut frames: Vec<(f64, PathBuf)> = Vec::new();
     let mut fronts: Vec<[f64; 2]> = Vec::new();
+    let mut body_frames: Vec<(f64, PathBuf)> = Vec::new();
+    let (mut max_penetrated, mut max_stretch) = (0usize, 1.0f32);
+    let (mut min_l_dens, mut max_l_dens) = (1.0f32, 1.0f32);
     let mut max_outside = 0usize;
     let mut last_dt = 0.0f32;
     let frame_interval = 1.0 / scene.output.fps;
     let mut next_frame = 0.0f64;
     loop {
-        let time = solver.time();
+        let time = fluid_of(&sim).time();
         if time + 1e-12 >= next_frame || time >= scene.duration {
-            let diag = solver.diagnostics();
-            let outside = geometry.outside_count(solver.state().positions());
+            let diag = fluid_of(&sim).diagnostics();
+            let outside = geometry.outside_count(fluid_of(&sim).state().positions());
             max_outside = max_outside.max(outside);
             let mut row = vec![
                 ("time_s", time),
-                ("steps", solver.steps() as f64),
+                ("steps", fluid_of(&sim).steps() as f64),
                 ("dt_s", f64::from(last_dt)),
                 ("kinetic_energy_j", diag.kinetic_energy),
                 ("momentum_x", diag.momentum.x),
@@ -292,27 +309,47 @@ fn run_in_pool(
             ];
             match scene.kind {
                 SceneKind::DamBreak => {
-                    let front = geometry.front(time, solver.state().positions(), g);
+                    let front = geometry.front(time, fluid_of(&sim).state().positions(), g);
                     fronts.push(front);
                     row.push(("front_t", front[0]));
                     row.push(("front_z", front[1]));
                 }
                 SceneKind::Hydrostatic => {
-                    let p = geometry.bottom_pressure(solver.state(), rest_density, g, 0.0);
+                    let p = geometry.bottom_pressure(fluid_of(&sim).state(), rest_density, g, 0.0);
                     row.push(("bottom_pressure_pa", p));
                     let c = geometry.bottom_pressure(
-                        solver.state(),
+                        fluid_of(&sim).state(),
                         rest_density,
                         g,
                         geometry.support_radius,
                     );
                     row.push(("bottom_pressure_centre_pa", c));
                 }
+                SceneKind::Membrane => {}
+            }
+            if let Some(body) = sim.body() {
+                let positions = body.state().positions();
+                let penetrated =
+                    penetrated_count(fluid_of(&sim).state().positions(), positions, body_spacing);
+                max_penetrated = max_penetrated.max(penetrated);
+                let stretch = body.springs().max_stretch(positions).unwrap_or(1.0);
+                max_stretch = max_stretch.max(stretch);
+                let l = sim.length_ratio_densities();
+                let (lo, hi) = l.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |a, &v| {
+                    (a.0.min(v), a.1.max(v))
+                });
+                if !l.is_empty() {
+                    min_l_dens = min_l_dens.min(lo);
+                    max_l_dens = max_l_dens.max(hi);
+                }
+                row.push(("penetrated_fluid_particles", penetrated as f64));
+                row.push(("max_body_stretch", f64::from(stretch)));
+                row.push(("min_length_ratio_density", f64::from(lo)));
             }
             metrics.push(&row);
             if scene.output.frames {
                 let name = PathBuf::from(format!("frames/frame_{:05}.vtu", frames.len()));
-                let s = solver.state();
+                let s = fluid_of(&sim).state();
                 write_vtu(
                     &out.join(&name),
                     &FrameData {
@@ -322,18 +359,41 @@ fn run_in_pool(
                         pressures: Some(s.pressures()),
                         ids: Some(s.ids()),
                         kind: ParticleKind::Fluid,
+                        extras: &[],
                     },
                 )?;
                 frames.push((time, name));
+                if let Some(body) = sim.body() {
+                    let name = PathBuf::from(format!("frames/body_{:05}.vtu", body_frames.len()));
+                    let st = body.state();
+                    let stretch = particle_stretch(body.springs(), st.positions());
+                    let fluid = fluid_of(&sim);
+                    write_vtu(
+                        &out.join(&name),
+                        &FrameData {
+                            positions: st.positions(),
+                            velocities: Some(st.velocities()),
+                            densities: Some(fluid.partner_densities()),
+                            pressures: Some(fluid.partner_pressures()),
+                            ids: Some(st.ids()),
+                            kind: ParticleKind::Body,
+                            extras: &[
+                                ("length_ratio_density", sim.length_ratio_densities()),
+                                ("stretch", &stretch),
+                            ],
+                        },
+                    )?;
+                    body_frames.push((time, name));
+                }
             }
             next_frame += frame_interval;
             let wall = started.elapsed().as_secs_f64();
             progress(&Progress {
                 time,
                 duration: scene.duration,
-                steps: solver.steps(),
+                steps: fluid_of(&sim).steps(),
                 wall_time_s: wall,
-                particle_steps_per_s: fluid_particles as f64 * solver.steps() as f64
+                particle_steps_per_s: fluid_particles as f64 * fluid_of(&sim).steps() as f64
                     / wall.max(1e-9),
             });
         }
@@ -342,12 +402,12 @@ fn run_in_pool(
         }
         if settling && time >= scene.settle_time {
             settling = false;
-            solver.set_velocity_damping(0.0)?;
+            fluid_mut(&mut sim).set_velocity_damping(0.0)?;
         }
-        last_dt = solver.step()?.dt;
+        last_dt = sim.step()?;
         if scene.kind == SceneKind::Hydrostatic && !settling {
             // Time mean over every step after settling, weighted by the step.
-            let p = geometry.bottom_pressure(solver.state(), rest_density, g, 0.0);
+            let p = geometry.bottom_pressure(fluid_of(&sim).state(), rest_density, g, 0.0);
             settled_bottom_pressure.0 += p * f64::from(last_dt);
             settled_bottom_pressure.1 += 1;
             settled_time += f64::from(last_dt);
@@ -355,7 +415,7 @@ fn run_in_pool(
     }
     let wall_time_s = started.elapsed().as_secs_f64();
 
-    let diag = solver.diagnostics();
+    let diag = fluid_of(&sim).diagnostics();
     let mut extra = BTreeMap::new();
     extra.insert("description".into(), json!(scene.description));
     extra.insert("kinetic_energy_j".into(), json!(diag.kinetic_energy));
@@ -364,10 +424,33 @@ fn run_in_pool(
     extra.insert("max_speed_m_s".into(), json!(diag.max_speed));
     extra.insert(
         "outside_tank_particles".into(),
-        json!(geometry.outside_count(solver.state().positions())),
+        json!(geometry.outside_count(fluid_of(&sim).state().positions())),
     );
     extra.insert("max_outside_tank_particles".into(), json!(max_outside));
+    if let Some(body) = sim.body() {
+        let positions = body.state().positions();
+        extra.insert(
+            "penetrated_fluid_particles".into(),
+            json!(penetrated_count(
+                fluid_of(&sim).state().positions(),
+                positions,
+                body_spacing
+            )),
+        );
+        extra.insert(
+            "max_penetrated_fluid_particles".into(),
+            json!(max_penetrated),
+        );
+        extra.insert("max_body_stretch".into(), json!(max_stretch));
+        extra.insert("min_length_ratio_density".into(), json!(min_l_dens));
+        extra.insert("max_length_ratio_density".into(), json!(max_l_dens));
+        extra.insert(
+            "length_ratio_threshold".into(),
+            json!(scene.coupling.length_ratio_threshold),
+        );
+    }
     match scene.kind {
+        SceneKind::Membrane => {}
         SceneKind::DamBreak => {
             let (all, n_all) = front_rms_error(&fronts, None);
             let (ko, n_ko) = front_rms_error(&fronts, Some("KO"));
@@ -381,7 +464,8 @@ fn run_in_pool(
         }
         SceneKind::Hydrostatic => {
             // Time mean over the steps after the settling phase (the final snapshot too).
-            let final_pressure = geometry.bottom_pressure(solver.state(), rest_density, g, 0.0);
+            let final_pressure =
+                geometry.bottom_pressure(fluid_of(&sim).state(), rest_density, g, 0.0);
             let measured = if settled_bottom_pressure.1 > 0 && settled_time > 0.0 {
                 settled_bottom_pressure.0 / settled_time
             } else {
@@ -400,12 +484,12 @@ fn run_in_pool(
     let summary = Summary {
         scene: scene.name.clone(),
         fluid_particles,
-        body_particles: 0,
-        wall_particles: solver.boundary().len(),
-        steps: solver.steps(),
-        simulated_time_s: solver.time(),
+        body_particles: sim.body().map_or(0, |b| b.state().len()),
+        wall_particles: fluid_of(&sim).boundary().len(),
+        steps: fluid_of(&sim).steps(),
+        simulated_time_s: fluid_of(&sim).time(),
         wall_time_s,
-        particle_steps_per_s: fluid_particles as f64 * solver.steps() as f64
+        particle_steps_per_s: fluid_particles as f64 * fluid_of(&sim).steps() as f64
             / wall_time_s.max(1e-9),
         threads: rayon::current_num_threads(),
         metrics: extra,
@@ -413,9 +497,124 @@ fn run_in_pool(
     metrics.write(&out.join("metrics.csv"))?;
     if scene.output.frames {
         write_pvd(&out.join("frames.pvd"), &frames)?;
+        if !body_frames.is_empty() {
+            write_pvd(&out.join("body.pvd"), &body_frames)?;
+        }
     }
     write_json(&out.join("summary.json"), &summary)?;
     Ok(summary)
+}
+
+/// Every scene has water, so its simulation always holds a fluid.
+fn fluid_of(sim: &CoupledSimulation) -> &FluidSolver {
+    sim.fluid().expect("every scene has water")
+}
+
+fn fluid_mut(sim: &mut CoupledSimulation) -> &mut FluidSolver {
+    sim.fluid_mut().expect("every scene has water")
+}
+
+/// Builds the scene's body: particles, fixed rim, springs by radius, integrator.
+fn build_body(settings: &BodySettings) -> Result<SoftBody, SceneError> {
+    let l0 = settings.spacing;
+    let (points, rim) = match &settings.shape {
+        BodyShape::Sheet {
+            min,
+            nx,
+            nz,
+            layers,
+        } => {
+            let points = shapes::sheet(Vec3::from_array(*min), *nx, *nz, *layers, l0)?;
+            let rim: Vec<usize> = (0..points.len())
+                .filter(|&k| {
+                    let (x, z) = (k % nx, (k / nx) % nz);
+                    x == 0 || z == 0 || x == nx - 1 || z == nz - 1
+                })
+                .collect();
+            (points, rim)
+        }
+    };
+    let mass = shapes::particle_mass(settings.specific_gravity, l0)?;
+    let mut state = BodyState::new(points, mass)?;
+    if settings.fixed == FixedParticles::SheetRim {
+        state.fix(&rim)?;
+    }
+    let springs = Springs::by_radius(
+        state.positions(),
+        settings.connection_radius * l0,
+        settings.stiffness,
+        settings.damping,
+    )?;
+    let integrator = match settings.integrator {
+        BodyIntegrator::Implicit => Integrator::ImplicitEuler,
+        BodyIntegrator::Explicit => Integrator::SymplecticEuler {
+            max_substeps: 100_000,
+        },
+    };
+    Ok(SoftBody::new(
+        state,
+        springs,
+        BodyParams {
+            integrator,
+            ..BodyParams::default()
+        },
+    )?)
+}
+
+/// Largest `|r|/r0` over each particle's springs (1 without springs).
+fn particle_stretch(springs: &Springs, positions: &[Vec3]) -> Vec<f32> {
+    (0..springs.particle_count())
+        .map(|i| {
+            springs
+                .partners(i)
+                .iter()
+                .zip(springs.spring_indices(i))
+                .filter(|(_, &s)| springs.rest_lengths()[s as usize] > 0.0)
+                .map(|(&q, &s)| {
+                    (positions[i] - positions[q as usize]).length()
+                        / springs.rest_lengths()[s as usize]
+                })
+                .fold(1.0, f32::max)
+        })
+        .collect()
+}
+
+/// Fluid particles below the body: below the lowest body particle within a horizontal
+/// distance of `3 l0` (or, with none that close, below the lowest body particle of all) by
+/// more than half a body spacing.
+fn penetrated_count(fluid: &[Vec3], body: &[Vec3], l0: f32) -> usize {
+    if body.is_empty() {
+        return 0;
+    }
+    let cell = 3.0 * l0;
+    let key = |p: &Vec3| ((p.x / cell).floor() as i64, (p.z / cell).floor() as i64);
+    let mut bins: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, p) in body.iter().enumerate() {
+        bins.entry(key(p)).or_default().push(k);
+    }
+    let lowest = body.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    fluid
+        .iter()
+        .filter(|p| {
+            let (cx, cz) = key(p);
+            let mut local = f32::INFINITY;
+            for dx in -1..=1 {
+                for dz in -1..=1 {
+                    for &k in bins
+                        .get(&(cx + dx, cz + dz))
+                        .map_or(&[][..], |v| v.as_slice())
+                    {
+                        let q = body[k];
+                        if (q.x - p.x).powi(2) + (q.z - p.z).powi(2) < cell * cell {
+                            local = local.min(q.y);
+                        }
+                    }
+                }
+            }
+            let surface = if local.is_finite() { local } else { lowest };
+            p.y < surface - 0.5 * l0
+        })
+        .count()
 }
 
 fn write_json(path: &Path, summary: &Summary) -> Result<(), SceneError> {

@@ -12,6 +12,89 @@ pub enum SceneKind {
     Hydrostatic,
     /// Collapsing water column: surge front against experiments.
     DamBreak,
+    /// The paper's Fig. 2: fluid poured on a membrane with fixed edges; penetration.
+    Membrane,
+}
+
+/// Layout of a body's particles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum BodyShape {
+    /// A horizontal sheet of `nx × nz` particles and `layers` layers from corner `min`.
+    Sheet {
+        /// Corner (m).
+        min: [f32; 3],
+        /// Particles along x.
+        nx: usize,
+        /// Particles along z.
+        nz: usize,
+        /// Layers along y.
+        layers: usize,
+    },
+}
+
+/// Which body particles are fixed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FixedParticles {
+    /// None.
+    None,
+    /// A sheet's outer rim (all four edges, every layer).
+    SheetRim,
+}
+
+/// Which integrator the body uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BodyIntegrator {
+    /// Linearly implicit backward Euler (stable at the fluid's step).
+    Implicit,
+    /// Symplectic Euler with automatic sub-steps.
+    Explicit,
+}
+
+/// A mass-spring body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySettings {
+    /// Particle layout.
+    pub shape: BodyShape,
+    /// Particle spacing l0 (m); the paper uses half the fluid spacing.
+    pub spacing: f32,
+    /// Specific gravity s: particle mass s · 1000 kg/m³ · l0³.
+    pub specific_gravity: f32,
+    /// Spring stiffness k (N/m).
+    pub stiffness: f32,
+    /// Spring damping d (N·s/m).
+    pub damping: f32,
+    /// Spring connection radius h_spr as a multiple of l0.
+    pub connection_radius: f32,
+    /// Fixed particles.
+    pub fixed: FixedParticles,
+    /// Integrator.
+    pub integrator: BodyIntegrator,
+}
+
+/// Coupling switches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingSettings {
+    /// The paper's length-ratio density threshold (eqs. 8–10).
+    pub length_ratio_threshold: bool,
+    /// Lower clamp of L_dens.
+    pub min_length_ratio_density: f32,
+    /// Upper clamp of L_dens.
+    pub max_length_ratio_density: f32,
+}
+
+impl Default for CouplingSettings {
+    fn default() -> Self {
+        Self {
+            length_ratio_threshold: true,
+            min_length_ratio_density: 0.125,
+            max_length_ratio_density: 1.0,
+        }
+    }
 }
 
 /// Output cadence and content.
@@ -76,11 +159,17 @@ pub struct Scene {
     pub tank: TankSettings,
     /// The initial water.
     pub water: BlockSettings,
+    /// A body, if the scene has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodySettings>,
+    /// Coupling switches (used when there is a body).
+    #[serde(default)]
+    pub coupling: CouplingSettings,
 }
 
 /// Names of the built-in scenes.
 pub fn builtin_names() -> &'static [&'static str] {
-    &["dam-break", "hydrostatic"]
+    &["dam-break", "hydrostatic", "membrane"]
 }
 
 /// The built-in scene `name`.
@@ -88,6 +177,7 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
     match name {
         "dam-break" => Ok(dam_break()),
         "hydrostatic" => Ok(hydrostatic()),
+        "membrane" => Ok(membrane()),
         _ => Err(SceneError::UnknownScene {
             name: name.to_string(),
             known: builtin_names().join(", "),
@@ -132,6 +222,8 @@ fn dam_break() -> Scene {
             min: [0.0, 0.0, 0.0],
             max: [l, 2.0 * l, depth],
         },
+        body: None,
+        coupling: CouplingSettings::default(),
     }
 }
 
@@ -167,6 +259,62 @@ fn hydrostatic() -> Scene {
             min: [0.0, 0.0, 0.0],
             max: [0.1, 0.2, 0.1],
         },
+        body: None,
+        coupling: CouplingSettings::default(),
+    }
+}
+
+/// The paper's Fig. 2: a rubber membrane (s = 1.1, k = 30 N/m, d = 10 N·s/m, h_spr = 2.1 l0,
+/// l0 = half the fluid spacing) spanning a 0.1 m × 0.1 m tank at 0.1 m height with its rim
+/// fixed, and a 0.1 m × 0.13 m × 0.1 m block of water dropped onto it from 2 cm above.
+/// Penetrated fluid particles are those below the membrane (see the crate docs).
+fn membrane() -> Scene {
+    let d = 0.01f32;
+    let l0 = 0.5 * d;
+    let mut fluid = FluidParams::water(d);
+    fluid.sound_speed = 30.0;
+    let width = 0.1f32;
+    let n = (width / l0).round() as usize;
+    Scene {
+        name: "membrane".into(),
+        kind: SceneKind::Membrane,
+        description: "paper Fig. 2: water dropped on a rubber membrane with a fixed rim (penetration with/without the length-ratio threshold)".into(),
+        duration: 0.8,
+        settle_time: 0.0,
+        settle_damping: 0.0,
+        output: OutputSettings {
+            fps: 50.0,
+            frames: true,
+        },
+        fluid,
+        tank: TankSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [width, 0.35, width],
+            wall_layers: 2,
+            open_top: false,
+            floor_friction: 1.0,
+            side_friction: 1.0,
+        },
+        water: BlockSettings {
+            min: [0.0, 0.12, 0.0],
+            max: [width, 0.25, width],
+        },
+        body: Some(BodySettings {
+            shape: BodyShape::Sheet {
+                min: [0.5 * l0, 0.1, 0.5 * l0],
+                nx: n,
+                nz: n,
+                layers: 1,
+            },
+            spacing: l0,
+            specific_gravity: 1.1,
+            stiffness: 30.0,
+            damping: 10.0,
+            connection_radius: 2.1,
+            fixed: FixedParticles::SheetRim,
+            integrator: BodyIntegrator::Implicit,
+        }),
+        coupling: CouplingSettings::default(),
     }
 }
 

@@ -73,3 +73,43 @@ fn dam_break_front_follows_the_experiments() {
     assert!(out.join("frames.pvd").exists() && out.join("frames/frame_00000.vtu").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+fn membrane_run(threshold: bool) -> serde_json::Map<String, serde_json::Value> {
+    // Softer than the paper's k = 30 N/m so that the default load stretches the membrane far
+    // enough (about 2×) for fluid to slip through without the threshold; the rest as Fig. 2.
+    let scene = builtin("membrane")
+        .unwrap()
+        .with_override("output.frames=false")
+        .unwrap()
+        .with_override("body.stiffness=5")
+        .unwrap()
+        .with_override(&format!("coupling.length_ratio_threshold={threshold}"))
+        .unwrap();
+    let out = temp_out(&format!("membrane-{threshold}"));
+    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    let value = serde_json::to_value(&summary).unwrap();
+    value.as_object().unwrap().clone()
+}
+
+#[test]
+fn membrane_holds_the_fluid_only_with_the_length_ratio_threshold() {
+    let with = membrane_run(true);
+    let without = membrane_run(false);
+    let stretch =
+        |m: &serde_json::Map<String, serde_json::Value>| m["max_body_stretch"].as_f64().unwrap();
+    assert_eq!(
+        with["max_penetrated_fluid_particles"].as_u64(),
+        Some(0),
+        "leak with the threshold (stretch {})",
+        stretch(&with)
+    );
+    assert!(
+        without["max_penetrated_fluid_particles"].as_u64().unwrap() > 0,
+        "no leak without the threshold (stretch {})",
+        stretch(&without)
+    );
+    // The threshold really engaged: stretched particles got lower thresholds.
+    assert!(with["min_length_ratio_density"].as_f64().unwrap() < 0.9);
+    assert!(stretch(&with) > 1.5 && stretch(&without) > 1.5);
+}

@@ -1,0 +1,153 @@
+//! Tests of the coupling: length ratios, and momentum of a coupled fluid and body.
+
+use super::*;
+use glam::{DVec3, Vec3};
+use proptest::prelude::*;
+use springsph_fluid::{sampling, Boundary, FluidParams, FluidState, TimeStepPolicy};
+use springsph_softbody::{shapes, BodyParams, BodyState, Integrator};
+
+fn lattice(side: usize, l0: f32, seed: u64, jitter: f32) -> Vec<Vec3> {
+    let mut s = seed | 1;
+    let mut rand = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+    };
+    let mut points = shapes::box_lattice(Vec3::ZERO, side, side, side, l0).unwrap();
+    for p in &mut points {
+        *p += Vec3::new(rand(), rand(), rand()) * jitter * l0;
+    }
+    points
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    #[test]
+    fn length_ratio_is_exactly_one_at_rest(side in 2usize..5, seed in any::<u64>(), radius in 1.1f32..2.5) {
+        let points = lattice(side, 0.005, seed, 0.3);
+        let springs = Springs::by_radius(&points, radius * 0.005, 30.0, 10.0).unwrap();
+        for l in length_ratios(&springs, &points) {
+            prop_assert_eq!(l, 1.0);
+        }
+    }
+
+    #[test]
+    fn length_ratio_density_falls_under_uniform_stretch(
+        side in 2usize..5, seed in any::<u64>(), a in 1.0f32..3.0, b in 1.0f32..3.0,
+    ) {
+        let points = lattice(side, 0.005, seed, 0.3);
+        let springs = Springs::by_radius(&points, 1.6 * 0.005, 30.0, 10.0).unwrap();
+        let (small, large) = if a <= b { (a, b) } else { (b, a) };
+        let scaled = |f: f32| -> Vec<f32> {
+            let moved: Vec<Vec3> = points.iter().map(|p| *p * f).collect();
+            length_ratios(&springs, &moved).into_iter().map(|l| l * l * l).collect()
+        };
+        for (x, y) in scaled(small).iter().zip(scaled(large)) {
+            prop_assert!(y <= *x, "L_dens rose from {x} to {y} as the stretch grew");
+        }
+    }
+}
+
+fn coupled(seed: u64, speed: f32, integrator: Integrator) -> CoupledSimulation {
+    let d = 0.01;
+    let mut fparams = FluidParams::water(d);
+    fparams.gravity = [0.0; 3];
+    fparams.time_step = TimeStepPolicy::Fixed { dt: 2e-4 };
+    let mass = sampling::lattice_mass(&fparams).unwrap();
+    let blob = lattice(4, d, seed, 0.2);
+    let mut fluid_state = FluidState::new(blob, mass, 1000.0).unwrap();
+    let mut s = seed.wrapping_mul(31) | 1;
+    let mut rand = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+    };
+    for v in fluid_state.velocities_mut() {
+        *v = Vec3::new(rand(), rand(), rand()) * speed;
+    }
+    let fluid = FluidSolver::new(fparams, fluid_state, Boundary::empty()).unwrap();
+    // A body sheet just under the blob, half the fluid spacing.
+    let l0 = d / 2.0;
+    let sheet = shapes::sheet(Vec3::new(0.0, -0.006, 0.0), 7, 7, 1, l0).unwrap();
+    let body_state = BodyState::new(sheet, shapes::particle_mass(1.1, l0).unwrap()).unwrap();
+    let springs = Springs::by_radius(body_state.positions(), 2.1 * l0, 30.0, 10.0).unwrap();
+    let body = SoftBody::new(
+        body_state,
+        springs,
+        BodyParams {
+            gravity: [0.0; 3],
+            integrator,
+        },
+    )
+    .unwrap();
+    CoupledSimulation::new(Some(fluid), Some(body), CouplingParams::default()).unwrap()
+}
+
+fn total_momentum(sim: &CoupledSimulation) -> (DVec3, f64) {
+    let f = sim.fluid().unwrap().state();
+    let b = sim.body().unwrap().state();
+    let mut p = DVec3::ZERO;
+    let mut scale = 0.0;
+    for (v, &m) in f
+        .velocities()
+        .iter()
+        .zip(f.masses())
+        .chain(b.velocities().iter().zip(b.masses()))
+    {
+        p += v.as_dvec3() * f64::from(m);
+        scale += f64::from(m) * f64::from(v.length());
+    }
+    (p, scale)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(8))]
+
+    #[test]
+    fn coupled_momentum_is_conserved(seed in any::<u64>(), speed in 0.05f32..0.5, implicit in any::<bool>()) {
+        let integrator = if implicit {
+            Integrator::ImplicitEuler
+        } else {
+            Integrator::SymplecticEuler { max_substeps: 100_000 }
+        };
+        let mut sim = coupled(seed, speed, integrator);
+        let (p0, mut scale) = total_momentum(&sim);
+        for _ in 0..100 {
+            sim.step().unwrap();
+            scale = scale.max(total_momentum(&sim).1);
+        }
+        // The fluid and the body really interacted.
+        prop_assert!(sim.fluid().unwrap().partner_forces().iter().any(|f| f.length() > 0.0)
+            || sim.body().unwrap().state().velocities().iter().any(|v| v.length() > 0.0));
+        let drift = (total_momentum(&sim).0 - p0).length() / scale;
+        prop_assert!(drift <= 1e-5, "coupled momentum drift {drift}");
+    }
+}
+
+#[test]
+fn single_sided_simulations_run_alone() {
+    let params = FluidParams::water(0.02);
+    let mass = sampling::lattice_mass(&params).unwrap();
+    let state = FluidState::new(vec![Vec3::ZERO, Vec3::X * 0.01], mass, 1000.0).unwrap();
+    let fluid = FluidSolver::new(params, state, Boundary::empty()).unwrap();
+    let mut sim = CoupledSimulation::new(Some(fluid), None, CouplingParams::default()).unwrap();
+    assert!(sim.step().unwrap() > 0.0);
+    let body_state = BodyState::new(vec![Vec3::ZERO], 1e-3).unwrap();
+    let body = SoftBody::new(
+        body_state,
+        Springs::from_pairs(1, &[], vec![], vec![], vec![]).unwrap(),
+        BodyParams::default(),
+    )
+    .unwrap();
+    let mut sim = CoupledSimulation::new(None, Some(body), CouplingParams::default()).unwrap();
+    assert_eq!(sim.step().unwrap(), 1e-3);
+    assert!(sim.body().unwrap().state().velocities()[0].y < 0.0);
+    let bad = CouplingParams {
+        min_length_ratio_density: 2.0,
+        ..CouplingParams::default()
+    };
+    assert!(CoupledSimulation::new(None, None, bad).is_err());
+}
