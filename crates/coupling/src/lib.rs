@@ -167,28 +167,7 @@ pub fn length_ratios(springs: &Springs, positions: &[Vec3]) -> Vec<f32> {
 /// see about the rest density, as a solid boundary would; its physical mass only enters the
 /// body's own dynamics.
 pub fn body_volumes(positions: &[Vec3], support_radius: f32) -> Result<Vec<f32>, CouplingError> {
-    use springsph_kernels::{Poly6, SmoothingKernel};
-    let poly6 = Poly6::new(support_radius).map_err(|_| CouplingError::InvalidParameter {
-        name: "support_radius",
-        value: f64::from(support_radius),
-        rule: "must be finite and > 0",
-    })?;
-    let mut search = springsph_neighbors::NeighborSearch::new(support_radius)?;
-    let set = search.add_set();
-    search.enable_search(set, &[set])?;
-    search.update(&[positions])?;
-    let list = search.neighbors(set, set)?;
-    let w0 = poly6.value_r2(0.0);
-    Ok((0..positions.len())
-        .map(|b| {
-            let sum: f32 = list
-                .neighbors(b)
-                .iter()
-                .map(|&c| poly6.value(positions[b] - positions[c as usize]))
-                .sum();
-            1.0 / (w0 + sum)
-        })
-        .collect())
+    Ok(springsph_fluid::akinci_volumes(positions, support_radius)?)
 }
 
 /// A fluid and a set of bodies stepped together (either may be absent).

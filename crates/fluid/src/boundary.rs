@@ -34,24 +34,7 @@ impl Boundary {
     /// Wall particles at `positions` with Akinci volumes from the poly6 kernel of support
     /// `support_radius` (m): for single-layer walls.
     pub fn new(positions: Vec<Vec3>, support_radius: f32) -> Result<Self, FluidError> {
-        check_positive("support_radius", support_radius)?;
-        let poly6 = Poly6::new(support_radius)?;
-        let mut search = NeighborSearch::new(support_radius)?;
-        let set = search.add_set();
-        search.enable_search(set, &[set])?;
-        search.update(&[&positions])?;
-        let list = search.neighbors(set, set)?;
-        let w0 = poly6.value_r2(0.0);
-        let volumes = (0..positions.len())
-            .map(|b| {
-                let sum: f32 = list
-                    .neighbors(b)
-                    .iter()
-                    .map(|&c| poly6.value(positions[b] - positions[c as usize]))
-                    .sum();
-                1.0 / (w0 + sum)
-            })
-            .collect();
+        let volumes = akinci_volumes(&positions, support_radius)?;
         let friction = vec![1.0; positions.len()];
         Ok(Self {
             positions,
@@ -122,4 +105,28 @@ impl Boundary {
     pub fn volumes(&self) -> &[f32] {
         &self.volumes
     }
+}
+
+/// Akinci et al. 2012 volumes `V_b = 1 / Σ_b' W_poly6(x_b − x_b')` over the particles within
+/// `support_radius` (m), `b` itself included: the volume that lets a one-layer sampling of a
+/// surface stand for the solid behind it.
+pub fn akinci_volumes(positions: &[Vec3], support_radius: f32) -> Result<Vec<f32>, FluidError> {
+    check_positive("support_radius", support_radius)?;
+    let poly6 = Poly6::new(support_radius)?;
+    let mut search = NeighborSearch::new(support_radius)?;
+    let set = search.add_set();
+    search.enable_search(set, &[set])?;
+    search.update(&[positions])?;
+    let list = search.neighbors(set, set)?;
+    let w0 = poly6.value_r2(0.0);
+    Ok((0..positions.len())
+        .map(|b| {
+            let sum: f32 = list
+                .neighbors(b)
+                .iter()
+                .map(|&c| poly6.value(positions[b] - positions[c as usize]))
+                .sum();
+            1.0 / (w0 + sum)
+        })
+        .collect())
 }

@@ -43,7 +43,7 @@ pub mod sampling;
 mod solver;
 mod state;
 
-pub use boundary::Boundary;
+pub use boundary::{akinci_volumes, Boundary};
 pub use params::{EquationOfState, FluidParams, PressureForce, TimeStepPolicy};
 pub use partner::PartnerParticles;
 pub use solver::{FluidDiagnostics, FluidSolver, StepLimit, StepReport};

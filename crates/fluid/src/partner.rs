@@ -1,7 +1,7 @@
 //! Partner particles: body particles that take part in the SPH sums (the coupling's side of
 //! the fluid), with their own masses and per-particle rest densities.
 
-use crate::solver::{pressure, Kernels, Walls};
+use crate::solver::{pressure, wall_contact_term, Kernels, PressurePair, Walls};
 use crate::{check_positive, Boundary, FluidError, FluidParams, FluidState, PressureForce};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -209,14 +209,8 @@ pub(crate) fn partner_forces(
                 pressures[b],
             );
             let inv_rho = 1.0 / rho;
-            let p_over_rho2 = p * inv_rho * inv_rho;
-            let pair = |m_j: f32, rho_j: f32, p_j: f32| {
-                if muller {
-                    m_j / rho_j * (p + p_j) * (0.5 * inv_rho)
-                } else {
-                    m_j * (p_over_rho2 + p_j / (rho_j * rho_j))
-                }
-            };
+            let pairing = PressurePair::new(muller, p, rho);
+            let pair = |m_j: f32, rho_j: f32, p_j: f32| pairing.factor(m_j, rho_j, p_j);
             let mut pressure_sum = Vec3::ZERO;
             let mut viscous_sum = Vec3::ZERO;
             for &i in to_fluid.neighbors(b) {
@@ -245,11 +239,7 @@ pub(crate) fn partner_forces(
             for &w in to_wall.neighbors(b) {
                 let w = w as usize;
                 let r = x - wx[w];
-                let dist = r.length();
-                if dist < d && dist > 0.0 {
-                    let gap = 1.0 - dist / d;
-                    wall_contact += r * (wvol[w] * gap * gap / dist);
-                }
+                wall_contact += wall_contact_term(r, d, wvol[w]);
                 let psi = input.rest_densities[b] * wvol[w];
                 pressure_sum +=
                     spiky.gradient(r) * pair(psi, walls.densities[w], walls.pressures[w]);

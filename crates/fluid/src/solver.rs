@@ -526,6 +526,53 @@ pub(crate) fn pressure(params: &FluidParams, density: f32, rest_density: f32) ->
     }
 }
 
+/// The pair factor of the pressure force for particle `i`: Müller (eq. 5)
+/// `(m_j/ρ_j)(p_i + p_j)/(2ρ_i)` or symmetric `m_j (p_i/ρ_i² + p_j/ρ_j²)`; the acceleration is
+/// `−Σ_j factor · ∇W_ij`. Shared by the fluid and partner passes, so mixed pairs are exactly
+/// opposite.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PressurePair {
+    muller: bool,
+    p: f32,
+    inv_rho: f32,
+    p_over_rho2: f32,
+}
+
+impl PressurePair {
+    #[inline(always)]
+    pub(crate) fn new(muller: bool, p: f32, rho: f32) -> Self {
+        let inv_rho = 1.0 / rho;
+        Self {
+            muller,
+            p,
+            inv_rho,
+            p_over_rho2: p * inv_rho * inv_rho,
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn factor(&self, m_j: f32, rho_j: f32, p_j: f32) -> f32 {
+        if self.muller {
+            m_j / rho_j * (self.p + p_j) * (0.5 * self.inv_rho)
+        } else {
+            m_j * (self.p_over_rho2 + p_j / (rho_j * rho_j))
+        }
+    }
+}
+
+/// The wall contact term of one wall particle at `r = x − x_b`: `V_b (1 − |r|/d)² r̂` inside
+/// one spacing `d`, zero beyond (scaled by `stiffness · c²/d⁴` by the caller).
+#[inline(always)]
+pub(crate) fn wall_contact_term(r: Vec3, d: f32, volume: f32) -> Vec3 {
+    let dist = r.length();
+    if dist < d && dist > 0.0 {
+        let gap = 1.0 - dist / d;
+        r * (volume * gap * gap / dist)
+    } else {
+        Vec3::ZERO
+    }
+}
+
 /// The walls as the force pass sees them.
 pub(crate) struct Walls<'a> {
     pub(crate) boundary: &'a Boundary,
@@ -689,15 +736,8 @@ fn accelerations(
         .for_each(|(i, acceleration)| {
             let (x, v, rho, p) = (positions[i], velocities[i], densities[i], pressures[i]);
             let inv_rho = 1.0 / rho;
-            let p_over_rho2 = p * inv_rho * inv_rho;
-            // Pair factor: Müller `(m_j/ρ_j)(p_i + p_j)/(2ρ_i)`, symmetric `m_j (p_i/ρ_i² + p_j/ρ_j²)`.
-            let pair = |m: f32, rho_j: f32, p_j: f32| {
-                if muller {
-                    m / rho_j * (p + p_j) * (0.5 * inv_rho)
-                } else {
-                    m * (p_over_rho2 + p_j / (rho_j * rho_j))
-                }
-            };
+            let pairing = PressurePair::new(muller, p, rho);
+            let pair = |m: f32, rho_j: f32, p_j: f32| pairing.factor(m, rho_j, p_j);
             let mut pressure_sum = Vec3::ZERO;
             let mut viscous_sum = Vec3::ZERO;
             for &j in fluid_lists.neighbors(i) {
@@ -730,11 +770,7 @@ fn accelerations(
             for &b in wall_lists.neighbors(i) {
                 let b = b as usize;
                 let r = x - wall_positions[b];
-                let dist = r.length();
-                if dist < d && dist > 0.0 {
-                    let gap = 1.0 - dist / d;
-                    wall_contact += r * (wall_volumes[b] * gap * gap / dist);
-                }
+                wall_contact += wall_contact_term(r, d, wall_volumes[b]);
                 let psi = rest_densities[i] * wall_volumes[b];
                 wall_pressure +=
                     spiky.gradient(r) * pair(psi, wall_densities[b], wall_pressures[b]);
