@@ -61,6 +61,9 @@ pub struct SoftBody {
     forces: Vec<Vec3>,
     /// Force of each spring on its first end (scratch of `compute_forces`).
     spring_forces: Vec<Vec3>,
+    /// f64 velocities and positions carried across the sub-steps of one explicit step.
+    wide_velocities: Vec<DVec3>,
+    wide_positions: Vec<DVec3>,
     implicit: ImplicitSolver,
     time: f64,
 }
@@ -110,6 +113,8 @@ impl SoftBody {
             params,
             forces: vec![Vec3::ZERO; n],
             spring_forces: Vec::new(),
+            wide_velocities: Vec::new(),
+            wide_positions: Vec::new(),
             implicit: ImplicitSolver::default(),
             time: 0.0,
         })
@@ -192,7 +197,16 @@ impl SoftBody {
                     });
                 }
                 let substeps = needed as u32;
-                let h = dt / substeps as f32;
+                let h = f64::from(dt) / f64::from(substeps);
+                // Accumulate in f64 across sub-steps: with thousands of them, an f32 velocity
+                // would round each small increment (and lose momentum); the f32 state mirrors
+                // the f64 one for the force pass.
+                self.wide_velocities.clear();
+                self.wide_velocities
+                    .extend(self.state.velocities.iter().map(|v| v.as_dvec3()));
+                self.wide_positions.clear();
+                self.wide_positions
+                    .extend(self.state.positions.iter().map(|x| x.as_dvec3()));
                 for _ in 0..substeps {
                     self.compute_forces();
                     self.symplectic_update(h);
@@ -260,19 +274,27 @@ impl SoftBody {
             });
     }
 
-    fn symplectic_update(&mut self, h: f32) {
+    /// One symplectic-Euler sub-step on the f64 copies, mirrored into the f32 state.
+    fn symplectic_update(&mut self, h: f64) {
         let forces = &self.forces;
         let st = &mut self.state;
+        let wide = self
+            .wide_velocities
+            .par_iter_mut()
+            .zip(self.wide_positions.par_iter_mut());
         st.velocities
             .par_iter_mut()
             .zip(st.positions.par_iter_mut())
+            .zip(wide)
             .zip(st.masses.par_iter().zip(st.fixed.par_iter()))
             .with_min_len(PARALLEL_MIN)
             .enumerate()
-            .for_each(|(i, ((v, x), (&m, &fixed)))| {
+            .for_each(|(i, (((v, x), (v64, x64)), (&m, &fixed)))| {
                 if !fixed {
-                    *v += forces[i] * (h / m);
-                    *x += *v * h;
+                    *v64 += forces[i].as_dvec3() * (h / f64::from(m));
+                    *x64 += *v64 * h;
+                    *v = v64.as_vec3();
+                    *x = x64.as_vec3();
                 }
             });
     }
