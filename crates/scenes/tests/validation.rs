@@ -70,7 +70,33 @@ fn dam_break_front_follows_the_experiments() {
         summary.metrics["max_outside_tank_particles"].as_u64(),
         Some(0)
     );
-    assert!(out.join("frames.pvd").exists() && out.join("frames/frame_00000.vtu").exists());
+    assert!(out.join("frames.pvd").exists());
+    // The last frame reads back as a VTK unstructured grid with every fluid particle and the
+    // per-particle arrays, at the front the summary reports.
+    let last = fronts.len() - 1;
+    let vtk = vtkio::Vtk::import(out.join(format!("frames/frame_{last:05}.vtu"))).unwrap();
+    let piece = match vtk.data {
+        vtkio::model::DataSet::UnstructuredGrid { mut pieces, .. } => match pieces.remove(0) {
+            vtkio::model::Piece::Inline(piece) => *piece,
+            _ => panic!("expected an inline piece"),
+        },
+        _ => panic!("expected an unstructured grid"),
+    };
+    assert_eq!(piece.num_points(), summary.fluid_particles);
+    let names: Vec<&str> = piece.data.point.iter().map(|a| a.name()).collect();
+    for wanted in ["kind", "velocity", "density", "pressure", "id"] {
+        assert!(names.contains(&wanted), "{wanted} missing from {names:?}");
+    }
+    let xs: Vec<f32> = piece.points.cast_into::<f32>().unwrap();
+    let max_x = xs.chunks(3).map(|p| p[0]).fold(f32::MIN, f32::max);
+    let l = summary.metrics["column_width_m"].as_f64().unwrap();
+    let d = scene.fluid.particle_spacing;
+    let z = (f64::from(max_x) + 0.5 * f64::from(d)) / l;
+    let reported = fronts[last][1].as_f64().unwrap();
+    assert!(
+        (z - reported).abs() < 1e-6,
+        "frame front {z} vs summary {reported}"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 
