@@ -61,7 +61,7 @@ pub mod validation;
 
 pub use runner::{run, Progress, RunOptions, Summary};
 pub use scene::{
-    builtin, builtin_names, BlockSettings, BodyIntegrator, BodySettings, BodyShape,
+    builtin, builtin_names, load_scene, BlockSettings, BodyIntegrator, BodySettings, BodyShape,
     CouplingSettings, FixedParticles, OutputSettings, Scene, SceneKind, TankSettings,
 };
 

@@ -1,7 +1,9 @@
 //! `springsph`: list, show and run the built-in scenes.
 
 use clap::{Parser, Subcommand};
-use springsph_scenes::{builtin, builtin_names, run, Progress, RunOptions, Scene, SceneError};
+use springsph_scenes::{
+    builtin, builtin_names, load_scene, run, Progress, RunOptions, Scene, SceneError,
+};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,7 +25,7 @@ enum Command {
     List,
     /// Print a scene with every parameter, as TOML.
     Show {
-        /// Scene name (see `springsph list`).
+        /// Scene name (see `springsph list`) or a scene TOML file.
         scene: String,
         /// Override a parameter: key.path=value (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -31,7 +33,7 @@ enum Command {
     },
     /// Run a scene and write its output.
     Run {
-        /// Scene name (see `springsph list`).
+        /// Scene name (see `springsph list`) or a scene TOML file.
         scene: String,
         /// Output folder [default: out/<scene>].
         #[arg(long)]
@@ -52,7 +54,7 @@ enum Command {
 }
 
 fn load(name: &str, overrides: &[String]) -> Result<Scene, SceneError> {
-    let mut scene = builtin(name)?;
+    let mut scene = load_scene(name)?;
     for o in overrides {
         scene = scene.with_override(o)?;
     }

@@ -185,6 +185,19 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
     }
 }
 
+/// A scene by built-in name, or from a TOML file when `name_or_path` names one (ends in
+/// `.toml` or is an existing file). Errors name the file, and toml's message gives the line,
+/// column and key.
+pub fn load_scene(name_or_path: &str) -> Result<Scene, SceneError> {
+    let path = std::path::Path::new(name_or_path);
+    let is_file = path.extension().is_some_and(|e| e == "toml") || path.is_file();
+    if !is_file {
+        return builtin(name_or_path);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
+    Scene::from_toml(&text, &path.display().to_string())
+}
+
 /// Koshizuka & Oka 1996: a column of width L = 0.146 m and height 2L against the left wall of a
 /// 4L-long tank, released at t = 0. A slab 6 particles deep between free-slip walls stands in
 /// for the experiments' two-dimensional flow: its floor is no-slip (boundary viscosity = the
@@ -326,7 +339,11 @@ impl Scene {
 
     /// Parses a scene from TOML text; `origin` names the source in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, SceneError> {
-        toml::from_str(text).map_err(|e| SceneError::Invalid(format!("{origin}: {e}")))
+        toml::from_str(text).map_err(|e| {
+            let message = e.to_string();
+            let hint = typo_hint(e.message()).unwrap_or_default();
+            SceneError::Invalid(format!("{origin}: {message}{hint}"))
+        })
     }
 
     /// A copy with `key.path=value` applied. The key must exist; the value is parsed as TOML
@@ -386,6 +403,19 @@ fn key_paths(value: &toml::Value, prefix: &str) -> Vec<String> {
     out
 }
 
+/// For serde's "unknown field `x`, expected one of `a`, `b`" messages: the nearest valid key.
+fn typo_hint(message: &str) -> Option<String> {
+    let rest = message.strip_prefix("unknown field `")?;
+    let (field, rest) = rest.split_once('`')?;
+    let candidates: Vec<String> = rest
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_string)
+        .collect();
+    nearest(field, &candidates).map(|n| format!("did you mean `{n}`?"))
+}
+
 fn nearest(key: &str, candidates: &[String]) -> Option<String> {
     candidates
         .iter()
@@ -398,6 +428,29 @@ fn nearest(key: &str, candidates: &[String]) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scene_files_load_and_bad_ones_name_the_file_and_key() {
+        let dir = std::env::temp_dir().join(format!("springsph-scene-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("mine.toml");
+        let text = builtin("hydrostatic").unwrap().to_toml().unwrap();
+        std::fs::write(&good, text.replace("duration = 1.0", "duration = 0.25")).unwrap();
+        let scene = load_scene(good.to_str().unwrap()).unwrap();
+        assert_eq!(scene.duration, 0.25);
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, text.replace("sound_speed", "sound_sped")).unwrap();
+        let message = load_scene(bad.to_str().unwrap()).unwrap_err().to_string();
+        assert!(
+            message.contains("bad.toml") && message.contains("sound_sped"),
+            "{message}"
+        );
+        assert!(message.contains("line"), "{message}");
+        assert!(message.contains("did you mean `sound_speed`?"), "{message}");
+        assert!(load_scene(dir.join("missing.toml").to_str().unwrap()).is_err());
+        assert!(load_scene("no-such-scene").is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn every_builtin_round_trips_through_toml() {
