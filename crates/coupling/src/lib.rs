@@ -74,9 +74,33 @@ pub enum CouplingError {
     },
 }
 
+/// How body particles' SPH volumes `V_b` (their mass `ψ_b = ρ0 V_b` in the fluid's sums) are
+/// chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BodyVolumes {
+    /// Akinci et al. 2012, `V_b = 1 / Σ_b' W_bb'` over the body at rest ([`body_volumes`]): a
+    /// thin body with fluid on one side (a membrane under a load) gets the volume that makes
+    /// fluid resting on it read the rest density, as at a wall; with fluid on both sides
+    /// (a submerged bell) that fluid reads too much, since each side sees the other through
+    /// the sheet as well. On a solid body the surface particles get up to about three
+    /// times the interior volume, so the fluid keeps about half a fluid spacing farther away
+    /// than from the body's surface (measured in `falling-box`: it floated with 0.49 of its
+    /// volume submerged instead of 0.7).
+    Akinci,
+    /// The volume of a lattice cell, `V_b = spacing³`: for solid bodies filled with particles
+    /// at that spacing, whose particles together fill the body's volume, and for sheets with
+    /// fluid on both sides, which then count as a layer of matter one spacing thick.
+    Lattice {
+        /// Lattice spacing l0 (m).
+        spacing: f32,
+    },
+}
+
 /// Coupling parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CouplingParams {
+    /// How body particles' SPH volumes are chosen (default Akinci).
+    pub body_volumes: BodyVolumes,
     /// Use the length-ratio density threshold (paper eqs. 8–10); `false` is the method without it.
     pub length_ratio_threshold: bool,
     /// Lower clamp of `L_dens` (default 1/8).
@@ -97,6 +121,7 @@ pub struct CouplingParams {
 impl Default for CouplingParams {
     fn default() -> Self {
         Self {
+            body_volumes: BodyVolumes::Akinci,
             length_ratio_threshold: true,
             min_length_ratio_density: 0.125,
             max_length_ratio_density: 1.0,
@@ -124,6 +149,9 @@ impl CouplingParams {
         positive("max_length_ratio_density", self.max_length_ratio_density)?;
         positive("body_rest_density", self.body_rest_density)?;
         positive("body_only_dt", self.body_only_dt)?;
+        if let BodyVolumes::Lattice { spacing } = self.body_volumes {
+            positive("body_volumes.spacing", spacing)?;
+        }
         if self.min_length_ratio_density > self.max_length_ratio_density {
             return Err(CouplingError::InvalidParameter {
                 name: "min_length_ratio_density",
@@ -194,7 +222,14 @@ impl CoupledSimulation {
         params.validate()?;
         let mut volumes = Vec::new();
         if let (Some(fluid), Some(body)) = (fluid.as_mut(), body.as_ref()) {
-            volumes = body_volumes(body.state().positions(), fluid.params().support_radius)?;
+            volumes = match params.body_volumes {
+                BodyVolumes::Akinci => {
+                    body_volumes(body.state().positions(), fluid.params().support_radius)?
+                }
+                BodyVolumes::Lattice { spacing } => {
+                    vec![spacing * spacing * spacing; body.state().len()]
+                }
+            };
             let springs = body.springs();
             let filter = PairFilter::from_csr(springs.adjacency_offsets(), springs.adjacency())?;
             fluid.enable_partners(Some(filter))?;

@@ -1,7 +1,9 @@
 //! Partner particles: body particles that take part in the SPH sums (the coupling's side of
 //! the fluid), with their own masses and per-particle rest densities.
 
-use crate::solver::{pressure, wall_contact_term, Kernels, PressurePair, Walls};
+use crate::solver::{
+    density_for_pressure, pressure, wall_contact_term, FluidSeen, Kernels, PressurePair, Walls,
+};
 use crate::{check_positive, Boundary, FluidError, FluidParams, FluidState, PressureForce};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -23,7 +25,8 @@ pub struct PartnerParticles<'a> {
     pub rest_densities: &'a [f32],
     /// Bonded pairs (the spring adjacency, CSR offsets and indices): excluded from each other's
     /// pressure and viscosity by the search's pair filter, they still count in each other's
-    /// density, so a body at rest reads its own rest density and a stretched one reads less.
+    /// density, so a body at rest reads about its rest density and a stretched one reads less
+    /// (what the paper's length-ratio threshold compensates).
     pub bonded: Option<(&'a [usize], &'a [u32])>,
     /// Whether partners push each other (pressure and viscosity between non-bonded partner
     /// pairs, e.g. two bodies colliding). Off, partners interact with the fluid and walls only.
@@ -93,6 +96,12 @@ pub(crate) struct PartnerSet {
 }
 
 impl PartnerSet {
+    /// `ψ_b = ρ0 V_b` for this step.
+    pub(crate) fn set_masses(&mut self, volumes: &[f32], rest_density: f32) {
+        self.masses.clear();
+        self.masses.extend(volumes.iter().map(|v| v * rest_density));
+    }
+
     pub(crate) fn new(set: SetId) -> Self {
         Self {
             set,
@@ -104,8 +113,17 @@ impl PartnerSet {
     }
 }
 
-/// Partner densities `ρ_b = m_b W(0) + Σ_fluid m W + Σ_partners m W + Σ_walls ρ0_b V W` (spring
-/// partners excluded by the search's pair filter) and pressures at their own rest densities.
+/// Partner pressures, as for a wall (`wall_density_and_pressure`): the larger of
+/// - the state equation at the partner's own rest density (its "density threshold") of
+///   `ρ_b = ψ_b W(0) + Σ_fluid m W + Σ_partners ψ W + Σ_walls ρ0_b V W`, spring partners
+///   included (`bonded`; they are no pressure candidates of each other, but a stretched body
+///   reading less density is what the paper's threshold compensates); and
+/// - the fluid's pressure extrapolated to the partner (Adami et al. 2012:
+///   `Σ_f (p_f + ρ_f g·(x_b − x_f)) W / Σ_f W`), so a body at rest in still water feels the
+///   hydrostatic pressure, as a wall does, and floats at the depth Archimedes gives.
+///
+/// The density kept with it is the one the state equation gives that pressure at the fluid's
+/// rest density (as for walls), used in the pair forces.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partner_density_and_pressure(
     params: &FluidParams,
@@ -123,15 +141,15 @@ pub(crate) fn partner_density_and_pressure(
     let n = input.positions.len();
     partner.densities.resize(n, 0.0);
     partner.pressures.resize(n, 0.0);
-    partner.masses.clear();
-    partner
-        .masses
-        .extend(input.volumes.iter().map(|v| v * params.rest_density));
     let psi = &partner.masses;
     let poly6 = kernels.poly6;
     let w0 = poly6.value_r2(0.0);
     let (fx, fm) = (fluid.positions(), fluid.masses());
+    let (frho, fp) = (fluid.densities(), fluid.pressures());
     let (wx, wv) = (boundary.positions(), boundary.volumes());
+    let gravity = params.gravity_vector();
+    let mut clamped = params.clone();
+    clamped.clamp_negative_pressure = true;
     partner
         .densities
         .par_iter_mut()
@@ -139,10 +157,15 @@ pub(crate) fn partner_density_and_pressure(
         .enumerate()
         .for_each(|(b, (density, p))| {
             let x = input.positions[b];
-            let mut rho = psi[b] * w0;
-            for &i in to_fluid.neighbors(b) {
-                rho += fm[i as usize] * poly6.value(x - fx[i as usize]);
-            }
+            let seen = FluidSeen::gather(
+                &poly6,
+                psi[b] * w0,
+                x,
+                to_fluid.neighbors(b),
+                (fx, fm, frho, fp),
+                gravity,
+            );
+            let mut rho = seen.density;
             for &c in to_partner.neighbors(b) {
                 rho += psi[c as usize] * poly6.value(x - input.positions[c as usize]);
             }
@@ -156,8 +179,10 @@ pub(crate) fn partner_density_and_pressure(
                 wall += wv[w as usize] * poly6.value(x - wx[w as usize]);
             }
             rho += input.rest_densities[b] * wall;
-            *density = rho;
-            *p = pressure(params, rho, input.rest_densities[b]);
+            *p = pressure(&clamped, rho, input.rest_densities[b])
+                .max(seen.extrapolated_pressure)
+                .max(0.0);
+            *density = density_for_pressure(params, *p, params.rest_density);
         });
     Ok(())
 }

@@ -290,6 +290,19 @@ impl FluidSolver {
         let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
         let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
         if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
+            partner.set_masses(input.volumes, self.params.rest_density);
+        }
+        density_and_pressure(
+            &self.params,
+            &self.kernels,
+            &mut self.state,
+            &self.boundary,
+            fluid_lists,
+            wall_lists,
+            partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
+        );
+        // Partner pressures extrapolate this step's fluid pressures.
+        if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
             crate::partner::partner_density_and_pressure(
                 &self.params,
                 &self.kernels,
@@ -301,26 +314,6 @@ impl FluidSolver {
                 input,
             )?;
         }
-        let view = match (&self.partners, &partners) {
-            (Some(partner), Some(input)) => Some(PartnerView {
-                lists: self.search.neighbors(self.fluid_set, partner.set)?,
-                positions: input.positions,
-                velocities: input.velocities,
-                masses: &partner.masses,
-                densities: &partner.densities,
-                pressures: &partner.pressures,
-            }),
-            _ => None,
-        };
-        density_and_pressure(
-            &self.params,
-            &self.kernels,
-            &mut self.state,
-            &self.boundary,
-            fluid_lists,
-            wall_lists,
-            view,
-        );
         wall_density_and_pressure(
             &self.params,
             &self.kernels,
@@ -342,7 +335,7 @@ impl FluidSolver {
             },
             fluid_lists,
             wall_lists,
-            view,
+            partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
         );
         if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
             crate::partner::partner_forces(
@@ -493,7 +486,7 @@ fn max_length(values: &[Vec3]) -> f32 {
 
 /// The inverse of the state equation (unclamped branch): the density at pressure `p`.
 #[inline(always)]
-fn density_for_pressure(params: &FluidParams, p: f32, rest_density: f32) -> f32 {
+pub(crate) fn density_for_pressure(params: &FluidParams, p: f32, rest_density: f32) -> f32 {
     let c2 = params.sound_speed * params.sound_speed;
     match params.equation_of_state {
         EquationOfState::Linear => rest_density + p / c2,
@@ -504,6 +497,68 @@ fn density_for_pressure(params: &FluidParams, p: f32, rest_density: f32) -> f32 
                     .powf(1.0 / 7.0)
         }
     }
+}
+
+/// What a boundary (wall or body) particle sees of the fluid around it.
+pub(crate) struct FluidSeen {
+    /// `base + Σ_f m_f W` (kg/m³), summed in neighbour order from `base`.
+    pub(crate) density: f32,
+    /// The fluid's pressure extrapolated to the particle (Adami et al. 2012):
+    /// `Σ_f (p_f + ρ_f g·(x − x_f)) W / Σ_f W`, 0 without fluid neighbours (Pa).
+    pub(crate) extrapolated_pressure: f32,
+}
+
+impl FluidSeen {
+    /// Sums over the fluid neighbours `neighbors` of a particle at `x`, the density from
+    /// `base`; `fluid` is the fluid's positions, masses, densities and pressures.
+    pub(crate) fn gather(
+        poly6: &Poly6,
+        base: f32,
+        x: Vec3,
+        neighbors: &[u32],
+        (positions, masses, densities, pressures): (&[Vec3], &[f32], &[f32], &[f32]),
+        gravity: Vec3,
+    ) -> Self {
+        let (mut density, mut weight, mut p_sum, mut g_sum) = (base, 0.0f32, 0.0f32, 0.0f32);
+        for &i in neighbors {
+            let i = i as usize;
+            let r = x - positions[i];
+            let w = poly6.value(r);
+            density += masses[i] * w;
+            weight += w;
+            p_sum += pressures[i] * w;
+            g_sum += densities[i] * gravity.dot(r) * w;
+        }
+        let extrapolated_pressure = if weight > 0.0 {
+            (p_sum + g_sum) / weight
+        } else {
+            0.0
+        };
+        Self {
+            density,
+            extrapolated_pressure,
+        }
+    }
+}
+
+/// The fluid passes' view of the partners, if there are any this step.
+fn partner_view<'a>(
+    search: &'a NeighborSearch,
+    fluid_set: SetId,
+    partner: &'a Option<crate::partner::PartnerSet>,
+    input: &Option<PartnerParticles<'a>>,
+) -> Result<Option<PartnerView<'a>>, FluidError> {
+    Ok(match (partner, input) {
+        (Some(partner), Some(input)) => Some(PartnerView {
+            lists: search.neighbors(fluid_set, partner.set)?,
+            positions: input.positions,
+            velocities: input.velocities,
+            masses: &partner.masses,
+            densities: &partner.densities,
+            pressures: &partner.pressures,
+        }),
+        _ => None,
+    })
 }
 
 /// The state equation with per-particle rest density.
@@ -613,23 +668,18 @@ fn wall_density_and_pressure(
         .enumerate()
         .for_each(|(b, (density, p))| {
             let x = wall_positions[b];
-            let mut rho = base[b];
-            let (mut weight, mut p_sum, mut g_sum) = (0.0f32, 0.0f32, 0.0f32);
-            for &i in wall_to_fluid.neighbors(b) {
-                let i = i as usize;
-                let r = x - positions[i];
-                let w = poly6.value(r);
-                rho += masses[i] * w;
-                weight += w;
-                p_sum += fluid_pressures[i] * w;
-                g_sum += fluid_densities[i] * gravity.dot(r) * w;
-            }
-            let extrapolated = if weight > 0.0 {
-                (p_sum + g_sum) / weight
-            } else {
-                0.0
-            };
-            *p = pressure(&clamped, rho, rest).max(extrapolated).max(0.0);
+            let seen = FluidSeen::gather(
+                &poly6,
+                base[b],
+                x,
+                wall_to_fluid.neighbors(b),
+                (positions, masses, fluid_densities, fluid_pressures),
+                gravity,
+            );
+            let rho = seen.density;
+            *p = pressure(&clamped, rho, rest)
+                .max(seen.extrapolated_pressure)
+                .max(0.0);
             // The density that goes with that pressure (inverse state equation).
             *density = density_for_pressure(params, *p, rest);
         });

@@ -7,9 +7,10 @@
 //!
 //! Scenes now: `hydrostatic` (still water in a tank: bottom pressure against ρ0 g H),
 //! `dam-break` (Koshizuka & Oka 1996 geometry: surge front against two published experiments,
-//! see [`validation`]) and `membrane` (the paper's Fig. 2, fluid and a mass-spring membrane
-//! coupled by `springsph-coupling`; `coupling.length_ratio_threshold=false` is the method
-//! without the paper's threshold).
+//! see [`validation`]), and the paper's three, fluid and mass-spring bodies coupled by
+//! `springsph-coupling` (`coupling.length_ratio_threshold=false` is the method without the
+//! paper's threshold): `membrane` (Fig. 2), `falling-box` (Fig. 3: an elastic box falls into
+//! water and floats) and `jellyfish` (Figs. 4–5: a pulsing bell swims).
 //!
 //! # Metrics in `summary.json`
 //! Every scene: the counts and timings of [`Summary`], `kinetic_energy_j`, `max_speed_m_s`,
@@ -24,13 +25,34 @@
 //!   (weighted by the step); `bottom_pressure_final_pa` is the same at the last step;
 //!   `expected_bottom_pressure_pa` = ρ0 g H with H the initial water depth;
 //!   `bottom_pressure_error` their relative difference.
-//! - scenes with a body (`membrane`): `penetrated_fluid_particles` (fluid particles below
-//!   the body: below the lowest body particle within a horizontal distance of 3 l0 — or below
-//!   the lowest body particle of all where none is that close — by more than l0/2; for the
-//!   membrane, whose rim spans the tank, that is fluid that went through it), its maximum over
-//!   the output frames `max_penetrated_fluid_particles`, `max_body_stretch` (largest
-//!   `|r|/r0` over springs and frames), `min_length_ratio_density` and
-//!   `max_length_ratio_density` (extremes of `L_dens` over the run), `length_ratio_threshold`.
+//! - scenes with a body: `penetrated_fluid_particles` (fluid on the wrong side of the body,
+//!   below), its maximum over the output frames `max_penetrated_fluid_particles`,
+//!   `max_body_stretch` (largest `|r|/r0` over springs and frames), `min_length_ratio_density`
+//!   and `max_length_ratio_density` (extremes of `L_dens` over the run),
+//!   `length_ratio_threshold`; `metrics.csv` adds `body_centroid_y_m`. "Wrong side" is:
+//!   - a sheet (`membrane`): below the lowest body particle within a horizontal distance of
+//!     3 l0 (or below the lowest body particle of all where none is that close) by more than
+//!     l0/2; the membrane's rim spans the tank, so that is fluid that went through it;
+//!   - a box (`falling-box`): inside it, i.e. the nearest body particle (within 2 l0) is an
+//!     interior one, not on the lattice's faces, however the box has deformed;
+//!   - a bell (`jellyfish`): the distinct fluid particles that crossed the membrane (not round
+//!     its rim) since the start, checked every step: near the bell (within the support
+//!     radius of a body particle) a fluid particle's side is the sign of its offset from the
+//!     nearest body particle along that particle's outward normal from the bell's centre; a
+//!     change of side between two steps, both near a body particle not within 2 l0 of the rim,
+//!     is a crossing. Water flows in and out of the opening freely.
+//! - `falling-box`: `submerged_fraction` (each body particle stands for a cube of side l0;
+//!   the share of that volume below the free surface), `free_surface_height_m` (by mass: the
+//!   depth the fluid particles farther than the support radius from the box and the side walls
+//!   would fill at rest density over that area, since SPH's top particle layer sags up to half a
+//!   spacing below where the water's mass, and so its pressure, reaches), `floor_gap_m`
+//!   (lowest body particle minus l0/2 above the floor), `settle_time_s` (the first output
+//!   time after which the body's centroid height stays within 0.2 l0 of its final value;
+//!   `null` if it never does), `body_centroid_y_m`.
+//! - `jellyfish`: `pulses` (completed pulse periods), `displacement_per_pulse_m` (rise of the
+//!   body's centroid along the axis `axis` = +y from the start to the end of the last complete
+//!   pulse, over the pulses) and `pulse_displacements_m` (the rise in each pulse, from the
+//!   output frames nearest the pulse boundaries).
 //! - `dam-break`: `front_positions`, `[T, Z]` per output frame with `T = t √(2g/L)` and
 //!   `Z = (x_max + d/2 − x_wall)/L`; `front_rms_error` (both experiments), `front_rms_error_ko`,
 //!   `front_rms_error_mm`: RMS of the relative error `(Z_sim − Z_exp)/Z_exp` over the
@@ -54,6 +76,7 @@
 //! # Ok::<(), springsph_scenes::SceneError>(())
 //! ```
 
+mod body_metrics;
 mod output;
 mod runner;
 mod scene;
@@ -62,7 +85,8 @@ pub mod validation;
 pub use runner::{run, Progress, RunOptions, Summary};
 pub use scene::{
     builtin, builtin_names, load_scene, BlockSettings, BodyIntegrator, BodySettings, BodyShape,
-    CouplingSettings, FixedParticles, OutputSettings, Scene, SceneKind, TankSettings,
+    BodyVolumeModel, CouplingSettings, FixedParticles, OutputSettings, PulseSettings, Scene,
+    SceneKind, TankSettings,
 };
 
 use std::path::PathBuf;

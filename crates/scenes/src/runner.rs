@@ -1,13 +1,14 @@
 //! Running a scene and measuring it.
 
+use crate::body_metrics::{self, BellCrossings, Pulse};
 use crate::output::{write_pvd, write_vtu, CsvTable, FrameData, ParticleKind};
 use crate::validation::front_rms_error;
-use crate::{BodyIntegrator, BodySettings, BodyShape, FixedParticles};
+use crate::{BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles};
 use crate::{Scene, SceneError, SceneKind};
 use glam::Vec3;
 use serde::Serialize;
 use serde_json::{json, Value};
-use springsph_coupling::{CoupledSimulation, CouplingParams};
+use springsph_coupling::{BodyVolumes, CoupledSimulation, CouplingParams};
 use springsph_fluid::{sampling, Boundary, FluidSolver, FluidState};
 use springsph_softbody::{shapes, BodyParams, BodyState, Integrator, SoftBody, Springs};
 use std::collections::BTreeMap;
@@ -199,6 +200,12 @@ fn run_in_pool(
             scene.water.max[1],
         )?;
     }
+    let built = scene.body.as_ref().map(build_body).transpose()?;
+    if let Some(built) = &built {
+        // Body particles sit l0/2 + d/2 from the nearest fluid particle, as at a wall.
+        let l0 = scene.body.as_ref().map_or(d, |b| b.spacing);
+        body_metrics::carve(&mut water, built.body.state().positions(), 0.5 * (d + l0));
+    }
     let walls = sampling::box_tank(
         tank_min,
         tank_max,
@@ -232,9 +239,49 @@ fn run_in_pool(
         water_height: scene.water.max[1] - scene.water.min[1],
     };
     let solver = FluidSolver::new(params, state, boundary)?;
-    let body = scene.body.as_ref().map(build_body).transpose()?;
     let body_spacing = scene.body.as_ref().map_or(d, |b| b.spacing);
+    let (body, layout) = match built {
+        Some(b) => (Some(b.body), b.layout),
+        None => (None, BodyLayout::Other),
+    };
+    let pulse = match (&layout, scene.body.as_ref().and_then(|b| b.pulse.clone())) {
+        (BodyLayout::Bell { centre, radius }, Some(settings)) => {
+            let b = body.as_ref().expect("a bell layout comes with a body");
+            let springs = b.springs();
+            Some(Pulse::new(
+                settings,
+                b.state().positions(),
+                springs.first(),
+                springs.second(),
+                springs.rest_lengths(),
+                *centre,
+                *radius,
+            ))
+        }
+        (_, Some(_)) => {
+            return Err(SceneError::Invalid(
+                "body.pulse needs a bell (body.shape = { bell = ... })".into(),
+            ))
+        }
+        _ => None,
+    };
+    let mut crossings = match (&layout, body.as_ref()) {
+        (BodyLayout::Bell { centre, .. }, Some(b)) => Some(BellCrossings::new(
+            b.state().positions(),
+            *centre,
+            body_spacing,
+            scene.fluid.support_radius,
+            solver.state().len(),
+        )),
+        _ => None,
+    };
     let coupling = CouplingParams {
+        body_volumes: match scene.coupling.body_volumes {
+            BodyVolumeModel::Akinci => BodyVolumes::Akinci,
+            BodyVolumeModel::Lattice => BodyVolumes::Lattice {
+                spacing: body_spacing,
+            },
+        },
         length_ratio_threshold: scene.coupling.length_ratio_threshold,
         min_length_ratio_density: scene.coupling.min_length_ratio_density,
         max_length_ratio_density: scene.coupling.max_length_ratio_density,
@@ -277,6 +324,7 @@ fn run_in_pool(
     }
 
     let fluid_particles = fluid_of(&sim).state().len();
+    let fluid_volume = mass / scene.fluid.rest_density;
     let started = Instant::now();
     let mut metrics = CsvTable::default();
     let mut frames: Vec<(f64, PathBuf)> = Vec::new();
@@ -285,6 +333,7 @@ fn run_in_pool(
     let (mut max_penetrated, mut max_stretch) = (0usize, 1.0f32);
     let (mut min_l_dens, mut max_l_dens) = (1.0f32, 1.0f32);
     let mut max_outside = 0usize;
+    let mut body_track: Vec<(f64, glam::DVec3)> = Vec::new();
     let mut last_dt = 0.0f32;
     let frame_interval = 1.0 / scene.output.fps;
     let mut next_frame = 0.0f64;
@@ -325,12 +374,34 @@ fn run_in_pool(
                     );
                     row.push(("bottom_pressure_centre_pa", c));
                 }
-                SceneKind::Membrane => {}
+                SceneKind::Membrane | SceneKind::FallingBox | SceneKind::Jellyfish => {}
             }
             if let Some(body) = sim.body() {
                 let positions = body.state().positions();
-                let penetrated =
-                    penetrated_count(fluid_of(&sim).state().positions(), positions, body_spacing);
+                let fluid_positions = fluid_of(&sim).state().positions();
+                let penetrated = penetrated_count(
+                    &layout,
+                    crossings.as_ref(),
+                    fluid_positions,
+                    positions,
+                    body_spacing,
+                );
+                let centroid = body_metrics::centroid(positions);
+                body_track.push((time, centroid));
+                row.push(("body_centroid_y_m", centroid.y));
+                if let BodyLayout::Box { .. } = layout {
+                    let surface = body_metrics::free_surface_height(
+                        fluid_positions,
+                        positions,
+                        (tank_min, tank_max),
+                        fluid_volume,
+                        geometry.support_radius,
+                    );
+                    let fraction = surface.map_or(f64::NAN, |s| {
+                        body_metrics::submerged_fraction(positions, s, body_spacing)
+                    });
+                    row.push(("submerged_fraction", fraction));
+                }
                 max_penetrated = max_penetrated.max(penetrated);
                 let stretch = body.springs().max_stretch(positions).unwrap_or(1.0);
                 max_stretch = max_stretch.max(stretch);
@@ -404,7 +475,18 @@ fn run_in_pool(
             settling = false;
             fluid_mut(&mut sim).set_velocity_damping(0.0)?;
         }
+        if let (Some(pulse), Some(body)) = (pulse.as_ref(), sim.body_mut()) {
+            // The bell rests through the settling phase and pulses from its end.
+            pulse.apply(
+                (time - scene.settle_time).max(0.0),
+                body.springs_mut().rest_lengths_mut(),
+            );
+        }
         last_dt = sim.step()?;
+        if let (Some(c), Some(body)) = (crossings.as_mut(), sim.body()) {
+            let s = fluid_of(&sim).state();
+            c.update(s.positions(), s.ids(), body.state().positions());
+        }
         if scene.kind == SceneKind::Hydrostatic && !settling {
             // Time mean over every step after settling, weighted by the step.
             let p = geometry.bottom_pressure(fluid_of(&sim).state(), rest_density, g, 0.0);
@@ -432,6 +514,8 @@ fn run_in_pool(
         extra.insert(
             "penetrated_fluid_particles".into(),
             json!(penetrated_count(
+                &layout,
+                crossings.as_ref(),
                 fluid_of(&sim).state().positions(),
                 positions,
                 body_spacing
@@ -451,6 +535,69 @@ fn run_in_pool(
     }
     match scene.kind {
         SceneKind::Membrane => {}
+        SceneKind::FallingBox => {
+            if let Some(body) = sim.body() {
+                let positions = body.state().positions();
+                let surface = body_metrics::free_surface_height(
+                    fluid_of(&sim).state().positions(),
+                    positions,
+                    (tank_min, tank_max),
+                    fluid_volume,
+                    geometry.support_radius,
+                );
+                let fraction =
+                    surface.map(|s| body_metrics::submerged_fraction(positions, s, body_spacing));
+                let lowest = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+                let heights: Vec<(f64, f64)> = body_track.iter().map(|(t, c)| (*t, c.y)).collect();
+                extra.insert("submerged_fraction".into(), json!(fraction));
+                extra.insert("free_surface_height_m".into(), json!(surface));
+                extra.insert(
+                    "floor_gap_m".into(),
+                    json!(lowest - 0.5 * body_spacing - tank_min.y),
+                );
+                extra.insert(
+                    "settle_time_s".into(),
+                    json!(body_metrics::settle_time(
+                        &heights,
+                        f64::from(SETTLE_BAND * body_spacing)
+                    )),
+                );
+                extra.insert(
+                    "body_centroid_y_m".into(),
+                    json!(body_track.last().map(|(_, c)| c.y)),
+                );
+            }
+        }
+        SceneKind::Jellyfish => {
+            if let Some(pulse) = pulse.as_ref() {
+                let time = fluid_of(&sim).time();
+                let t0 = scene.settle_time;
+                let pulses = pulse.completed((time - t0).max(0.0));
+                // Centroid height at the start of each pulse (the nearest output frame).
+                let at = |t: f64| {
+                    body_track
+                        .iter()
+                        .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+                        .map_or(0.0, |(_, c)| c.y)
+                };
+                let boundary = |k: u64| t0 + k as f64 * pulse.period();
+                let per_pulse: Vec<f64> = (0..pulses)
+                    .map(|k| at(boundary(k + 1)) - at(boundary(k)))
+                    .collect();
+                let rise = at(boundary(pulses)) - at(boundary(0));
+                extra.insert("pulses".into(), json!(pulses));
+                extra.insert(
+                    "displacement_per_pulse_m".into(),
+                    json!(if pulses > 0 {
+                        rise / pulses as f64
+                    } else {
+                        0.0
+                    }),
+                );
+                extra.insert("pulse_displacements_m".into(), json!(per_pulse));
+                extra.insert("axis".into(), json!([0.0, 1.0, 0.0]));
+            }
+        }
         SceneKind::DamBreak => {
             let (all, n_all) = front_rms_error(&fronts, None);
             let (ko, n_ko) = front_rms_error(&fronts, Some("KO"));
@@ -514,10 +661,29 @@ fn fluid_mut(sim: &mut CoupledSimulation) -> &mut FluidSolver {
     sim.fluid_mut().expect("every scene has water")
 }
 
+/// A settled body stays within this many body spacings of its final centroid height.
+const SETTLE_BAND: f32 = 0.2;
+
+/// What the metrics need to know of a body's layout.
+#[derive(Debug, Clone)]
+enum BodyLayout {
+    /// A solid lattice: which particles are interior.
+    Box { interior: Vec<bool> },
+    /// A bell about `centre` of radius `radius`.
+    Bell { centre: Vec3, radius: f32 },
+    /// A sheet (membrane).
+    Other,
+}
+
+struct BuiltBody {
+    body: SoftBody,
+    layout: BodyLayout,
+}
+
 /// Builds the scene's body: particles, fixed rim, springs by radius, integrator.
-fn build_body(settings: &BodySettings) -> Result<SoftBody, SceneError> {
+fn build_body(settings: &BodySettings) -> Result<BuiltBody, SceneError> {
     let l0 = settings.spacing;
-    let (points, rim) = match &settings.shape {
+    let (points, rim, layout) = match &settings.shape {
         BodyShape::Sheet {
             min,
             nx,
@@ -531,12 +697,35 @@ fn build_body(settings: &BodySettings) -> Result<SoftBody, SceneError> {
                     x == 0 || z == 0 || x == nx - 1 || z == nz - 1
                 })
                 .collect();
-            (points, rim)
+            (points, rim, BodyLayout::Other)
+        }
+        BodyShape::Box { min, counts } => {
+            let [nx, ny, nz] = *counts;
+            let points = shapes::box_lattice(Vec3::from_array(*min), nx, ny, nz, l0)?;
+            let interior = body_metrics::box_interior(*counts);
+            (points, Vec::new(), BodyLayout::Box { interior })
+        }
+        BodyShape::Bell { centre, radius } => {
+            let centre = Vec3::from_array(*centre);
+            let points = shapes::hemisphere(centre, *radius, l0)?;
+            let rim: Vec<usize> = (0..points.len())
+                .filter(|&k| points[k].y - centre.y < 0.5 * l0)
+                .collect();
+            let layout = BodyLayout::Bell {
+                centre,
+                radius: *radius,
+            };
+            (points, rim, layout)
         }
     };
     let mass = shapes::particle_mass(settings.specific_gravity, l0)?;
     let mut state = BodyState::new(points, mass)?;
     if settings.fixed == FixedParticles::SheetRim {
+        if rim.is_empty() {
+            return Err(SceneError::Invalid(
+                "body.fixed = \"sheet-rim\" needs a sheet or a bell".into(),
+            ));
+        }
         state.fix(&rim)?;
     }
     let springs = Springs::by_radius(
@@ -551,14 +740,15 @@ fn build_body(settings: &BodySettings) -> Result<SoftBody, SceneError> {
             max_substeps: 100_000,
         },
     };
-    Ok(SoftBody::new(
+    let body = SoftBody::new(
         state,
         springs,
         BodyParams {
             integrator,
             ..BodyParams::default()
         },
-    )?)
+    )?;
+    Ok(BuiltBody { body, layout })
 }
 
 /// Largest `|r|/r0` over each particle's springs (1 without springs).
@@ -579,42 +769,19 @@ fn particle_stretch(springs: &Springs, positions: &[Vec3]) -> Vec<f32> {
         .collect()
 }
 
-/// Fluid particles below the body: below the lowest body particle within a horizontal
-/// distance of `3 l0` (or, with none that close, below the lowest body particle of all) by
-/// more than half a body spacing.
-fn penetrated_count(fluid: &[Vec3], body: &[Vec3], l0: f32) -> usize {
-    if body.is_empty() {
-        return 0;
+/// Fluid particles on the wrong side of the body (see the crate docs for each layout).
+fn penetrated_count(
+    layout: &BodyLayout,
+    crossings: Option<&BellCrossings>,
+    fluid: &[Vec3],
+    body: &[Vec3],
+    l0: f32,
+) -> usize {
+    match layout {
+        BodyLayout::Box { interior } => body_metrics::inside_solid(fluid, body, interior, l0),
+        BodyLayout::Bell { .. } => crossings.map_or(0, BellCrossings::crossed),
+        BodyLayout::Other => body_metrics::below_membrane(fluid, body, l0),
     }
-    let cell = 3.0 * l0;
-    let key = |p: &Vec3| ((p.x / cell).floor() as i64, (p.z / cell).floor() as i64);
-    let mut bins: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
-    for (k, p) in body.iter().enumerate() {
-        bins.entry(key(p)).or_default().push(k);
-    }
-    let lowest = body.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-    fluid
-        .iter()
-        .filter(|p| {
-            let (cx, cz) = key(p);
-            let mut local = f32::INFINITY;
-            for dx in -1..=1 {
-                for dz in -1..=1 {
-                    for &k in bins
-                        .get(&(cx + dx, cz + dz))
-                        .map_or(&[][..], |v| v.as_slice())
-                    {
-                        let q = body[k];
-                        if (q.x - p.x).powi(2) + (q.z - p.z).powi(2) < cell * cell {
-                            local = local.min(q.y);
-                        }
-                    }
-                }
-            }
-            let surface = if local.is_finite() { local } else { lowest };
-            p.y < surface - 0.5 * l0
-        })
-        .count()
 }
 
 fn write_json(path: &Path, summary: &Summary) -> Result<(), SceneError> {

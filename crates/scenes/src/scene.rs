@@ -14,6 +14,10 @@ pub enum SceneKind {
     DamBreak,
     /// The paper's Fig. 2: fluid poured on a membrane with fixed edges; penetration.
     Membrane,
+    /// The paper's Fig. 3: an elastic box falls into a tank; flotation (Archimedes).
+    FallingBox,
+    /// The paper's Figs. 4–5: a pulsing bell swims.
+    Jellyfish,
 }
 
 /// Layout of a body's particles.
@@ -31,6 +35,39 @@ pub enum BodyShape {
         /// Layers along y.
         layers: usize,
     },
+    /// A solid rectangular lattice of `counts[0] × counts[1] × counts[2]` particles from
+    /// corner `min` (the particle centres; the body's volume reaches `l0/2` beyond them).
+    Box {
+        /// Corner particle (m).
+        min: [f32; 3],
+        /// Particles along x, y, z.
+        counts: [usize; 3],
+    },
+    /// A hemispherical shell (jellyfish bell) of radius `radius` around `centre`, dome up, the
+    /// rim at the centre's height.
+    Bell {
+        /// Centre of the sphere (m).
+        centre: [f32; 3],
+        /// Radius (m).
+        radius: f32,
+    },
+}
+
+/// Periodic contraction of a bell: each spring's rest length is
+/// `r0 (1 − contraction · w(t) · a²)`, with `a` the cosine between the spring and the
+/// circumferential direction at its midpoint (ring muscles shorten the bell's circumference,
+/// not its meridians) and `w(t)` a pulse of period `period`: it rises from 0 to 1 over the
+/// first `contract_fraction` of the period (smoothly, half a cosine) and relaxes back over the
+/// rest, so a quick stroke is followed by a slow recovery.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PulseSettings {
+    /// Pulse period (s).
+    pub period: f64,
+    /// Largest relative shortening of a circumferential spring (0–1).
+    pub contraction: f32,
+    /// Share of the period spent contracting (0–1, exclusive).
+    pub contract_fraction: f64,
 }
 
 /// Which body particles are fixed.
@@ -73,12 +110,28 @@ pub struct BodySettings {
     pub fixed: FixedParticles,
     /// Integrator.
     pub integrator: BodyIntegrator,
+    /// Pulsing of a bell (jellyfish), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pulse: Option<PulseSettings>,
+}
+
+/// How body particles' SPH volumes are chosen (see `springsph_coupling::BodyVolumes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BodyVolumeModel {
+    /// Akinci et al. 2012: for thin bodies with fluid on one side (a membrane under a load).
+    Akinci,
+    /// `l0³` each: for solid bodies filled with particles, and for thin ones with fluid on
+    /// both sides (a submerged bell).
+    Lattice,
 }
 
 /// Coupling switches.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingSettings {
+    /// SPH volumes of body particles.
+    pub body_volumes: BodyVolumeModel,
     /// The paper's length-ratio density threshold (eqs. 8–10).
     pub length_ratio_threshold: bool,
     /// Lower clamp of L_dens.
@@ -90,6 +143,7 @@ pub struct CouplingSettings {
 impl Default for CouplingSettings {
     fn default() -> Self {
         Self {
+            body_volumes: BodyVolumeModel::Akinci,
             length_ratio_threshold: true,
             min_length_ratio_density: 0.125,
             max_length_ratio_density: 1.0,
@@ -169,7 +223,13 @@ pub struct Scene {
 
 /// Names of the built-in scenes.
 pub fn builtin_names() -> &'static [&'static str] {
-    &["dam-break", "hydrostatic", "membrane"]
+    &[
+        "dam-break",
+        "falling-box",
+        "hydrostatic",
+        "jellyfish",
+        "membrane",
+    ]
 }
 
 /// The built-in scene `name`.
@@ -178,6 +238,8 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
         "dam-break" => Ok(dam_break()),
         "hydrostatic" => Ok(hydrostatic()),
         "membrane" => Ok(membrane()),
+        "falling-box" => Ok(falling_box()),
+        "jellyfish" => Ok(jellyfish()),
         _ => Err(SceneError::UnknownScene {
             name: name.to_string(),
             known: builtin_names().join(", "),
@@ -326,8 +388,140 @@ fn membrane() -> Scene {
             connection_radius: 2.1,
             fixed: FixedParticles::SheetRim,
             integrator: BodyIntegrator::Implicit,
+            pulse: None,
         }),
         coupling: CouplingSettings::default(),
+    }
+}
+
+/// The paper's Fig. 3: an elastic box (s = 0.7, k = 10 N/m, d = 15 N·s/m, h_spr = 2.4 l0,
+/// l0 = half the fluid spacing) of 8 × 6 × 8 particles (4 cm × 3 cm × 4 cm) dropped from 3 cm
+/// above still water 9 cm deep in a 0.2 m × 0.2 m tank. It floats at the depth where the
+/// water it displaces weighs what it weighs: `submerged_fraction` ≈ s. With
+/// `body.specific_gravity` above 1 it sinks to the floor.
+fn falling_box() -> Scene {
+    let d = 0.01f32;
+    let l0 = 0.5 * d;
+    let mut fluid = FluidParams::water(d);
+    fluid.sound_speed = 20.0;
+    fluid.viscosity = 1.0;
+    let width = 0.2f32;
+    let depth = 0.09f32;
+    let counts = [8usize, 6, 8];
+    let size = |n: usize| n as f32 * l0;
+    Scene {
+        name: "falling-box".into(),
+        kind: SceneKind::FallingBox,
+        description: "paper Fig. 3: an elastic box (s = 0.7) falls into water and floats".into(),
+        duration: 2.0,
+        settle_time: 0.0,
+        settle_damping: 0.0,
+        output: OutputSettings {
+            fps: 50.0,
+            frames: true,
+        },
+        fluid,
+        tank: TankSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [width, 0.2, width],
+            wall_layers: 2,
+            open_top: false,
+            floor_friction: 1.0,
+            side_friction: 1.0,
+        },
+        water: BlockSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [width, depth, width],
+        },
+        body: Some(BodySettings {
+            shape: BodyShape::Box {
+                min: [
+                    0.5 * (width - size(counts[0])) + 0.5 * l0,
+                    depth + 0.03 + 0.5 * l0,
+                    0.5 * (width - size(counts[2])) + 0.5 * l0,
+                ],
+                counts,
+            },
+            spacing: l0,
+            specific_gravity: 0.7,
+            stiffness: 10.0,
+            damping: 15.0,
+            connection_radius: 2.4,
+            fixed: FixedParticles::None,
+            integrator: BodyIntegrator::Implicit,
+            pulse: None,
+        }),
+        coupling: CouplingSettings {
+            body_volumes: BodyVolumeModel::Lattice,
+            ..CouplingSettings::default()
+        },
+    }
+}
+
+/// The paper's Figs. 4–5: a jellyfish bell, a hemispherical membrane of radius 4 cm
+/// (s = 1.1, k = 50 N/m, d = 10 N·s/m, h_spr = 4.1 l0, l0 = half the fluid spacing), opening
+/// down, in a closed tank of water. Its ring springs contract quickly and relax slowly (see
+/// [`PulseSettings`]); each stroke pushes water out of the bell and drives it up its axis
+/// (+y). Water on both sides of the bell: its particles count as lattice volumes l0³ (a
+/// sheet of matter l0 thick between the two sides, see `BodyVolumeModel`); Akinci volumes,
+/// made for fluid on one side, make the water beside the bell read about 10 % too dense
+/// (measured: 3 m/s spurious speeds within 0.02 s). The water carved around the bell settles
+/// with damping for 0.3 s before the first pulse.
+fn jellyfish() -> Scene {
+    let d = 0.01f32;
+    let l0 = 0.5 * d;
+    let mut fluid = FluidParams::water(d);
+    fluid.sound_speed = 20.0;
+    fluid.viscosity = 0.5;
+    let width = 0.18f32;
+    let height = 0.26f32;
+    Scene {
+        name: "jellyfish".into(),
+        kind: SceneKind::Jellyfish,
+        description: "paper Figs. 4-5: a pulsing bell-shaped membrane swims up through water"
+            .into(),
+        duration: 2.8,
+        settle_time: 0.3,
+        settle_damping: 30.0,
+        output: OutputSettings {
+            fps: 50.0,
+            frames: true,
+        },
+        fluid,
+        tank: TankSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [width, height, width],
+            wall_layers: 2,
+            open_top: false,
+            floor_friction: 1.0,
+            side_friction: 1.0,
+        },
+        water: BlockSettings {
+            min: [0.0, 0.0, 0.0],
+            max: [width, height, width],
+        },
+        body: Some(BodySettings {
+            shape: BodyShape::Bell {
+                centre: [0.5 * width, 0.08, 0.5 * width],
+                radius: 0.04,
+            },
+            spacing: l0,
+            specific_gravity: 1.1,
+            stiffness: 50.0,
+            damping: 10.0,
+            connection_radius: 4.1,
+            fixed: FixedParticles::None,
+            integrator: BodyIntegrator::Implicit,
+            pulse: Some(PulseSettings {
+                period: 0.5,
+                contraction: 0.3,
+                contract_fraction: 0.3,
+            }),
+        }),
+        coupling: CouplingSettings {
+            body_volumes: BodyVolumeModel::Lattice,
+            ..CouplingSettings::default()
+        },
     }
 }
 

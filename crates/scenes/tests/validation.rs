@@ -139,3 +139,48 @@ fn membrane_holds_the_fluid_only_with_the_length_ratio_threshold() {
     assert!(with["min_length_ratio_density"].as_f64().unwrap() < 0.9);
     assert!(stretch(&with) > 1.5 && stretch(&without) > 1.5);
 }
+
+fn falling_box_run(
+    specific_gravity: f32,
+    duration: f64,
+) -> serde_json::Map<String, serde_json::Value> {
+    let scene = builtin("falling-box")
+        .unwrap()
+        .with_override("output.frames=false")
+        .unwrap()
+        .with_override(&format!("duration={duration}"))
+        .unwrap()
+        .with_override(&format!("body.specific_gravity={specific_gravity}"))
+        .unwrap();
+    let out = temp_out(&format!("falling-box-{specific_gravity}"));
+    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    serde_json::to_value(&summary)
+        .unwrap()
+        .as_object()
+        .unwrap()
+        .clone()
+}
+
+#[test]
+fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
+    let light = falling_box_run(0.7, 2.0);
+    let fraction = light["submerged_fraction"].as_f64().unwrap();
+    assert!(
+        (fraction - 0.7).abs() <= 0.05,
+        "s = 0.7 box floats with {fraction} of its volume submerged"
+    );
+    let settled = light["settle_time_s"].as_f64();
+    assert!(
+        settled.is_some_and(|t| t < 1.5),
+        "s = 0.7 box had not settled: {settled:?}"
+    );
+    assert_eq!(light["max_penetrated_fluid_particles"].as_u64(), Some(0));
+    // A tenth heavier than the water, it sinks to the floor and then squeezes out the last
+    // layer of water under it only slowly (SPH at a 1 cm fluid spacing: measured 1.6 cm above
+    // the floor at 2 s, 1.3 cm at 3 s, still descending ~2 mm/s).
+    let heavy = falling_box_run(1.1, 3.0);
+    let gap = heavy["floor_gap_m"].as_f64().unwrap();
+    assert!(gap < 0.015, "s = 1.1 box stays {gap} m above the floor");
+    assert!(heavy["submerged_fraction"].as_f64().unwrap() > 0.99);
+}
