@@ -13,9 +13,12 @@
 //! 3. Fluid and body particles interact through the SPH density, pressure and viscosity terms
 //!    ([`FluidSolver::step_with_partners`]), forces equal and opposite; the forces on the body
 //!    become its external forces for the body's own integrator, stepped with the fluid's `dt`.
-//!    In the SPH sums a body particle counts as `ψ_b = ρ0 V_b` with Akinci volumes
-//!    ([`body_volumes`]); spring partners count in each other's density (so a stretched body
-//!    reads a lower density) but never push each other.
+//!    In the SPH sums a body particle counts as `ψ_b = ρ0 V_b` ([`BodyVolumes`]: Akinci
+//!    volumes for a sheet with fluid on one side, the lattice cell `l0³` for solid bodies and
+//!    submerged sheets); spring partners count in each other's density (so a stretched body
+//!    reads a lower density) but never push each other. A body particle's pressure is the
+//!    larger of the state equation at its threshold and the fluid's pressure extrapolated to
+//!    it (as at a wall), so a body at rest in still water feels the hydrostatic pressure.
 //!
 //! Only what a simulation holds is computed: without bodies it is the fluid step alone, without
 //! fluid the body step alone.
@@ -27,7 +30,9 @@
 //! the fluid's rest density. Body particles (spacing l0 half the fluid's, as in the paper) use
 //! the fluid's support radius, so every pair, mixed or not, uses one kernel and one symmetric
 //! pair form; their physical mass (specific gravity × ρ_water × l0³) is their inertia in the
-//! body integrator, their SPH mass is `ψ_b`.
+//! body integrator, their SPH mass is `ψ_b = ρ0 V_b` (with lattice volumes, an eighth of a
+//! fluid particle's: each particle then weighs s times the water its SPH volume displaces,
+//! which is what makes the `falling-box` float at the depth Archimedes gives).
 //!
 //! # Example
 //! ```

@@ -49,10 +49,11 @@
 //!   (lowest body particle minus l0/2 above the floor), `settle_time_s` (the first output
 //!   time after which the body's centroid height stays within 0.2 l0 of its final value;
 //!   `null` if it never does), `body_centroid_y_m`.
-//! - `jellyfish`: `pulses` (completed pulse periods), `displacement_per_pulse_m` (rise of the
-//!   body's centroid along the axis `axis` = +y from the start to the end of the last complete
-//!   pulse, over the pulses) and `pulse_displacements_m` (the rise in each pulse, from the
-//!   output frames nearest the pulse boundaries).
+//! - `jellyfish`: `pulses` (pulse periods completed after the settling phase, when pulsing
+//!   starts), `displacement_per_pulse_m` (rise of the body's centroid along the axis
+//!   `axis` = +y from the first pulse's start to the last complete pulse's end, over the
+//!   pulses) and `pulse_displacements_m` (the rise in each pulse, from the output frames
+//!   nearest the pulse boundaries).
 //! - `dam-break`: `front_positions`, `[T, Z]` per output frame with `T = t √(2g/L)` and
 //!   `Z = (x_max + d/2 − x_wall)/L`; `front_rms_error` (both experiments), `front_rms_error_ko`,
 //!   `front_rms_error_mm`: RMS of the relative error `(Z_sim − Z_exp)/Z_exp` over the
@@ -125,6 +126,9 @@ pub enum SceneError {
     /// From the coupling.
     #[error(transparent)]
     Coupling(#[from] springsph_coupling::CouplingError),
+    /// The output folder holds a finished run and overwriting was not asked for.
+    #[error("{} holds a finished run (summary.json); pass --force to replace it, or --out another folder", .0.display())]
+    OutputExists(PathBuf),
     /// A file could not be written or read.
     #[error("{path}: {message}")]
     Io {

@@ -44,6 +44,12 @@ enum Command {
         /// Worker threads [default: one per core].
         #[arg(long)]
         threads: Option<usize>,
+        /// Output frames per simulated second (overrides output.fps).
+        #[arg(long)]
+        fps: Option<f64>,
+        /// Replace a finished run in the output folder.
+        #[arg(long)]
+        force: bool,
         /// Override a parameter: key.path=value (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
@@ -86,6 +92,8 @@ fn real_main() -> Result<(), SceneError> {
             out,
             time,
             threads,
+            fps,
+            force,
             overrides,
             quiet,
         } => {
@@ -93,10 +101,14 @@ fn real_main() -> Result<(), SceneError> {
             if let Some(t) = time {
                 scene.duration = t;
             }
+            if let Some(f) = fps {
+                scene.output.fps = f;
+            }
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
             let options = RunOptions {
                 out_dir: out.clone(),
                 threads,
+                force,
             };
             let mut report = |p: &Progress| {
                 if !quiet {
@@ -122,9 +134,10 @@ fn real_main() -> Result<(), SceneError> {
             if !quiet {
                 eprintln!();
                 println!(
-                    "{}: {} fluid + {} wall particles, {} steps, {:.3} s simulated in {:.1} s ({:.2e} particle-steps/s, {} threads)",
+                    "{}: {} fluid + {} body + {} wall particles, {} steps, {:.3} s simulated in {:.1} s ({:.2e} particle-steps/s, {} threads)",
                     summary.scene,
                     summary.fluid_particles,
+                    summary.body_particles,
                     summary.wall_particles,
                     summary.steps,
                     summary.simulated_time_s,
@@ -140,6 +153,13 @@ fn real_main() -> Result<(), SceneError> {
                     "expected_bottom_pressure_pa",
                     "max_density_error",
                     "outside_tank_particles",
+                    "max_penetrated_fluid_particles",
+                    "max_body_stretch",
+                    "min_length_ratio_density",
+                    "submerged_fraction",
+                    "settle_time_s",
+                    "pulses",
+                    "displacement_per_pulse_m",
                 ] {
                     if let Some(v) = summary.metrics.get(key) {
                         println!("  {key} = {v}");

@@ -22,6 +22,9 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     /// Worker threads (`None`: rayon's default, one per core).
     pub threads: Option<usize>,
+    /// Replace a finished run (a `summary.json`) in `out_dir`; without it such a folder is
+    /// an error ([`SceneError::OutputExists`]), so no run is overwritten silently.
+    pub force: bool,
 }
 
 impl RunOptions {
@@ -30,6 +33,7 @@ impl RunOptions {
         Self {
             out_dir: out_dir.into(),
             threads: None,
+            force: false,
         }
     }
 }
@@ -304,6 +308,16 @@ fn run_in_pool(
     let mut settled_time = 0.0f64;
 
     let out = &options.out_dir;
+    if out.join("summary.json").exists() {
+        if !options.force {
+            return Err(SceneError::OutputExists(out.clone()));
+        }
+        // Frames of the old run would otherwise mix with the new ones.
+        let old_frames = out.join("frames");
+        if old_frames.exists() {
+            std::fs::remove_dir_all(&old_frames).map_err(|e| SceneError::io(&old_frames, e))?;
+        }
+    }
     std::fs::create_dir_all(out).map_err(|e| SceneError::io(out, e))?;
     let frames_dir = out.join("frames");
     if scene.output.frames {

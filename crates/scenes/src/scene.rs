@@ -514,8 +514,8 @@ fn jellyfish() -> Scene {
             integrator: BodyIntegrator::Implicit,
             pulse: Some(PulseSettings {
                 period: 0.5,
-                contraction: 0.3,
-                contract_fraction: 0.3,
+                contraction: 0.45,
+                contract_fraction: 0.2,
             }),
         }),
         coupling: CouplingSettings {

@@ -184,3 +184,33 @@ fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
     assert!(gap < 0.015, "s = 1.1 box stays {gap} m above the floor");
     assert!(heavy["submerged_fraction"].as_f64().unwrap() > 0.99);
 }
+
+#[test]
+fn jellyfish_swims_forward_pulse_after_pulse() {
+    let scene = builtin("jellyfish")
+        .unwrap()
+        .with_override("output.frames=false")
+        .unwrap();
+    let out = temp_out("jellyfish");
+    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    let m = &summary.metrics;
+    let pulses = m["pulses"].as_u64().unwrap();
+    assert!(pulses >= 5, "{pulses} pulses");
+    let per_pulse: Vec<f64> = m["pulse_displacements_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let mean = m["displacement_per_pulse_m"].as_f64().unwrap();
+    assert!(mean > 0.0, "displacement per pulse {mean} m");
+    // Every stroke moves it forward, by a comparable amount: a steady swim, not one lucky kick.
+    assert!(
+        per_pulse.iter().all(|&d| d > 0.25 * mean),
+        "per-pulse displacements {per_pulse:?} (mean {mean})"
+    );
+    // The water stays calm and in the tank.
+    assert!(m["max_speed_m_s"].as_f64().unwrap() < 1.0);
+    assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
+}
