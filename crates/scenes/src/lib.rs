@@ -3,7 +3,11 @@
 //! A [`Scene`] is plain data (serde, `deny_unknown_fields`): `springsph show` prints it as TOML,
 //! `--set key.path=value` edits any field through [`Scene::with_override`] (an unknown key is an
 //! error that names the nearest valid one), and [`run`] simulates it, writing
-//! `summary.json`, `metrics.csv` and ParaView frames into an output folder.
+//! `summary.json`, `metrics.csv`, ParaView frames (`frames.pvd`, `frames/*.vtu`), optional
+//! binary PLY frames (`output.ply`) and PNG pictures ([`render`]: `renders/*.png`,
+//! `contact_sheet.png`) into an output folder, refusing one that holds a finished run unless
+//! [`RunOptions::force`] is set. Progress goes to a callback; the library logs through `log`
+//! and never prints.
 //!
 //! Scenes now: `hydrostatic` (still water in a tank: bottom pressure against ρ0 g H),
 //! `dam-break` (Koshizuka & Oka 1996 geometry: surge front against two published experiments,
@@ -79,6 +83,7 @@
 
 mod body_metrics;
 mod output;
+pub mod render;
 mod runner;
 mod scene;
 pub mod validation;

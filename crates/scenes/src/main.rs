@@ -1,10 +1,10 @@
 //! `springsph`: list, show and run the built-in scenes.
 
 use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
 use springsph_scenes::{
     builtin, builtin_names, load_scene, run, Progress, RunOptions, Scene, SceneError,
 };
-use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -17,6 +17,12 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// More log output (-v: debug, -vv: trace); `SPRINGSPH_LOG` overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Print nothing but errors (no progress bar, no summary).
+    #[arg(short, long, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -35,7 +41,7 @@ enum Command {
     Run {
         /// Scene name (see `springsph list`) or a scene TOML file.
         scene: String,
-        /// Output folder [default: out/<scene>].
+        /// Output folder [default: out/SCENE-NAME].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Simulated time in seconds (overrides the scene's duration).
@@ -53,9 +59,6 @@ enum Command {
         /// Override a parameter: key.path=value (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
-        /// Print nothing but errors.
-        #[arg(short, long)]
-        quiet: bool,
     },
 }
 
@@ -77,8 +80,41 @@ fn main() -> ExitCode {
     }
 }
 
+fn init_logging(verbose: u8, quiet: bool) {
+    let level = match (quiet, verbose) {
+        (true, _) => log::LevelFilter::Error,
+        (false, 0) => log::LevelFilter::Info,
+        (false, 1) => log::LevelFilter::Debug,
+        (false, _) => log::LevelFilter::Trace,
+    };
+    env_logger::Builder::new()
+        .filter_level(level)
+        .format_timestamp(None)
+        .format_target(false)
+        .parse_env("SPRINGSPH_LOG")
+        .init();
+}
+
+fn progress_bar(quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {percent:>3}% {msg} ETA {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
 fn real_main() -> Result<(), SceneError> {
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    init_logging(cli.verbose, cli.quiet);
+    let quiet = cli.quiet;
+    match cli.command {
         Command::List => {
             for name in builtin_names() {
                 println!("{name:<14} {}", builtin(name)?.description);
@@ -95,7 +131,6 @@ fn real_main() -> Result<(), SceneError> {
             fps,
             force,
             overrides,
-            quiet,
         } => {
             let mut scene = load(&scene, &overrides)?;
             if let Some(t) = time {
@@ -110,29 +145,19 @@ fn real_main() -> Result<(), SceneError> {
                 threads,
                 force,
             };
+            let bar = progress_bar(quiet);
             let mut report = |p: &Progress| {
-                if !quiet {
-                    let done = (p.time / p.duration).min(1.0);
-                    let eta = if done > 0.0 {
-                        p.wall_time_s * (1.0 - done) / done
-                    } else {
-                        0.0
-                    };
-                    eprint!(
-                        "\r  t = {:.4} / {:.4} s  {:5.1} %  steps {}  {:.2e} particle-steps/s  ETA {:.0} s   ",
-                        p.time,
-                        p.duration,
-                        100.0 * done,
-                        p.steps,
-                        p.particle_steps_per_s,
-                        eta
-                    );
-                    let _ = std::io::stderr().flush();
-                }
+                let done = (p.time / p.duration).clamp(0.0, 1.0);
+                bar.set_position((1000.0 * done) as u64);
+                bar.set_message(format!(
+                    "t = {:.3}/{:.3} s, {} steps, {:.2e} particle-steps/s",
+                    p.time, p.duration, p.steps, p.particle_steps_per_s
+                ));
             };
-            let summary = run(&scene, &options, &mut report)?;
+            let summary = run(&scene, &options, &mut report);
+            bar.finish_and_clear();
+            let summary = summary?;
             if !quiet {
-                eprintln!();
                 println!(
                     "{}: {} fluid + {} body + {} wall particles, {} steps, {:.3} s simulated in {:.1} s ({:.2e} particle-steps/s, {} threads)",
                     summary.scene,

@@ -32,12 +32,36 @@ pub(crate) struct FrameData<'a> {
     pub extras: &'a [(&'a str, &'a [f32])],
 }
 
+impl FrameData<'_> {
+    /// Every per-particle array has one value per particle.
+    fn check(&self, path: &Path) -> Result<(), SceneError> {
+        let n = self.positions.len();
+        let lengths = [
+            ("velocity", self.velocities.map(<[Vec3]>::len)),
+            ("density", self.densities.map(<[f32]>::len)),
+            ("pressure", self.pressures.map(<[f32]>::len)),
+            ("id", self.ids.map(<[u32]>::len)),
+        ];
+        let extras = self.extras.iter().map(|(name, v)| (*name, Some(v.len())));
+        for (name, len) in lengths.into_iter().chain(extras) {
+            if len.is_some_and(|len| len != n) {
+                return Err(SceneError::io(
+                    path,
+                    format!("array `{name}` has {len:?} values for {n} particles"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 fn flatten(v: &[Vec3]) -> Vec<f32> {
     v.iter().flat_map(|p| p.to_array()).collect()
 }
 
 /// Writes `data` as a VTK XML unstructured grid of vertex cells (ParaView: Point Gaussian).
 pub(crate) fn write_vtu(path: &Path, data: &FrameData<'_>) -> Result<(), SceneError> {
+    data.check(path)?;
     let n = data.positions.len();
     let mut point = vec![Attribute::DataArray(
         DataArray::scalars("kind", 1).with_data(vec![data.kind as u8; n]),
@@ -88,6 +112,79 @@ pub(crate) fn write_vtu(path: &Path, data: &FrameData<'_>) -> Result<(), SceneEr
         }),
     };
     vtk.export(path).map_err(|e| SceneError::io(path, e))
+}
+
+/// Writes `data` as a binary little-endian PLY point cloud (Blender, Houdini, MeshLab): one
+/// `vertex` element per particle with float `x y z`, `vx vy vz`, `density`, `pressure`, the
+/// extras, uchar `kind` and uint `id` (those present).
+pub(crate) fn write_ply(path: &Path, data: &FrameData<'_>) -> Result<(), SceneError> {
+    data.check(path)?;
+    use ply_rs_bw::ply::{
+        Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType,
+        ScalarType,
+    };
+    let mut ply = Ply::<DefaultElement>::new();
+    ply.header.encoding = Encoding::BinaryLittleEndian;
+    ply.header
+        .comments
+        .push(format!("springsph particles ({:?})", data.kind));
+    let mut element = ElementDef::new("vertex".to_string());
+    let mut floats: Vec<(String, Vec<f32>)> = Vec::new();
+    let mut columns = |names: [&str; 3], v: &[Vec3]| {
+        for (k, name) in names.iter().enumerate() {
+            floats.push((name.to_string(), v.iter().map(|p| p[k]).collect()));
+        }
+    };
+    columns(["x", "y", "z"], data.positions);
+    if let Some(v) = data.velocities {
+        columns(["vx", "vy", "vz"], v);
+    }
+    if let Some(d) = data.densities {
+        floats.push(("density".into(), d.to_vec()));
+    }
+    if let Some(p) = data.pressures {
+        floats.push(("pressure".into(), p.to_vec()));
+    }
+    for (name, values) in data.extras {
+        floats.push((name.to_string(), values.to_vec()));
+    }
+    for (name, _) in &floats {
+        element.properties.add(PropertyDef::new(
+            name.clone(),
+            PropertyType::Scalar(ScalarType::Float),
+        ));
+    }
+    element.properties.add(PropertyDef::new(
+        "kind".into(),
+        PropertyType::Scalar(ScalarType::UChar),
+    ));
+    if data.ids.is_some() {
+        element.properties.add(PropertyDef::new(
+            "id".into(),
+            PropertyType::Scalar(ScalarType::UInt),
+        ));
+    }
+    ply.header.elements.add(element);
+    let vertices: Vec<DefaultElement> = (0..data.positions.len())
+        .map(|i| {
+            let mut vertex = DefaultElement::new();
+            for (name, values) in &floats {
+                vertex.insert(name.clone(), Property::Float(values[i]));
+            }
+            vertex.insert("kind".into(), Property::UChar(data.kind as u8));
+            if let Some(ids) = data.ids {
+                vertex.insert("id".into(), Property::UInt(ids[i]));
+            }
+            vertex
+        })
+        .collect();
+    ply.payload.insert("vertex".into(), vertices);
+    let file = std::fs::File::create(path).map_err(|e| SceneError::io(path, e))?;
+    let mut out = std::io::BufWriter::new(file);
+    ply_rs_bw::writer::Writer::new()
+        .write_ply(&mut out, &mut ply)
+        .map_err(|e| SceneError::io(path, e))?;
+    std::io::Write::flush(&mut out).map_err(|e| SceneError::io(path, e))
 }
 
 /// Writes a ParaView `.pvd` collection listing `(time, file)` frames.

@@ -1,7 +1,8 @@
 //! Running a scene and measuring it.
 
 use crate::body_metrics::{self, BellCrossings, Pulse};
-use crate::output::{write_pvd, write_vtu, CsvTable, FrameData, ParticleKind};
+use crate::output::{write_ply, write_pvd, write_vtu, CsvTable, FrameData, ParticleKind};
+use crate::render;
 use crate::validation::front_rms_error;
 use crate::{BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles};
 use crate::{Scene, SceneError, SceneKind};
@@ -312,10 +313,12 @@ fn run_in_pool(
         if !options.force {
             return Err(SceneError::OutputExists(out.clone()));
         }
-        // Frames of the old run would otherwise mix with the new ones.
-        let old_frames = out.join("frames");
-        if old_frames.exists() {
-            std::fs::remove_dir_all(&old_frames).map_err(|e| SceneError::io(&old_frames, e))?;
+        // Frames and pictures of the old run would otherwise mix with the new ones.
+        for folder in ["frames", "renders"] {
+            let old = out.join(folder);
+            if old.exists() {
+                std::fs::remove_dir_all(&old).map_err(|e| SceneError::io(&old, e))?;
+            }
         }
     }
     std::fs::create_dir_all(out).map_err(|e| SceneError::io(out, e))?;
@@ -338,6 +341,15 @@ fn run_in_pool(
     }
 
     let fluid_particles = fluid_of(&sim).state().len();
+    log::info!(
+        "{}: {} fluid, {} body, {} wall particles, {} s; output in {}",
+        scene.name,
+        fluid_particles,
+        sim.body().map_or(0, |b| b.state().len()),
+        fluid_of(&sim).boundary().len(),
+        scene.duration,
+        out.display()
+    );
     let fluid_volume = mass / scene.fluid.rest_density;
     let started = Instant::now();
     let mut metrics = CsvTable::default();
@@ -348,6 +360,20 @@ fn run_in_pool(
     let (mut min_l_dens, mut max_l_dens) = (1.0f32, 1.0f32);
     let mut max_outside = 0usize;
     let mut body_track: Vec<(f64, glam::DVec3)> = Vec::new();
+    let render_settings = scene.output.render.as_ref().filter(|r| r.pictures > 0);
+    if let Some(r) = render_settings {
+        r.validate()?;
+        std::fs::create_dir_all(out.join("renders"))
+            .map_err(|e| SceneError::io(out.join("renders"), e))?;
+    }
+    let total_frames = (scene.duration * scene.output.fps).floor() as u64 + 1;
+    // Spread the pictures from the first frame to the last.
+    let render_stride = render_settings.map_or(u64::MAX, |r| {
+        let gaps = u64::from(r.pictures.saturating_sub(1)).max(1);
+        total_frames.saturating_sub(1).div_ceil(gaps).max(1)
+    });
+    let mut pictures: Vec<image::RgbImage> = Vec::new();
+    let mut frame_index = 0u64;
     let mut last_dt = 0.0f32;
     let frame_interval = 1.0 / scene.output.fps;
     let mut next_frame = 0.0f64;
@@ -435,42 +461,58 @@ fn run_in_pool(
             if scene.output.frames {
                 let name = PathBuf::from(format!("frames/frame_{:05}.vtu", frames.len()));
                 let s = fluid_of(&sim).state();
-                write_vtu(
-                    &out.join(&name),
-                    &FrameData {
-                        positions: s.positions(),
-                        velocities: Some(s.velocities()),
-                        densities: Some(s.densities()),
-                        pressures: Some(s.pressures()),
-                        ids: Some(s.ids()),
-                        kind: ParticleKind::Fluid,
-                        extras: &[],
-                    },
-                )?;
+                let data = FrameData {
+                    positions: s.positions(),
+                    velocities: Some(s.velocities()),
+                    densities: Some(s.densities()),
+                    pressures: Some(s.pressures()),
+                    ids: Some(s.ids()),
+                    kind: ParticleKind::Fluid,
+                    extras: &[],
+                };
+                write_vtu(&out.join(&name), &data)?;
+                if scene.output.ply {
+                    write_ply(&out.join(name.with_extension("ply")), &data)?;
+                }
+                log::debug!("t = {time:.4} s: wrote {}", name.display());
                 frames.push((time, name));
                 if let Some(body) = sim.body() {
                     let name = PathBuf::from(format!("frames/body_{:05}.vtu", body_frames.len()));
                     let st = body.state();
                     let stretch = particle_stretch(body.springs(), st.positions());
                     let fluid = fluid_of(&sim);
-                    write_vtu(
-                        &out.join(&name),
-                        &FrameData {
-                            positions: st.positions(),
-                            velocities: Some(st.velocities()),
-                            densities: Some(fluid.partner_densities()),
-                            pressures: Some(fluid.partner_pressures()),
-                            ids: Some(st.ids()),
-                            kind: ParticleKind::Body,
-                            extras: &[
-                                ("length_ratio_density", sim.length_ratio_densities()),
-                                ("stretch", &stretch),
-                            ],
-                        },
-                    )?;
+                    let data = FrameData {
+                        positions: st.positions(),
+                        velocities: Some(st.velocities()),
+                        // Empty before the first step.
+                        densities: Some(fluid.partner_densities()).filter(|d| d.len() == st.len()),
+                        pressures: Some(fluid.partner_pressures()).filter(|p| p.len() == st.len()),
+                        ids: Some(st.ids()),
+                        kind: ParticleKind::Body,
+                        extras: &[
+                            ("length_ratio_density", sim.length_ratio_densities()),
+                            ("stretch", &stretch),
+                        ],
+                    };
+                    write_vtu(&out.join(&name), &data)?;
+                    if scene.output.ply {
+                        write_ply(&out.join(name.with_extension("ply")), &data)?;
+                    }
                     body_frames.push((time, name));
                 }
             }
+            if let Some(r) = render_settings {
+                let last = time >= scene.duration;
+                if (frame_index % render_stride == 0 || last)
+                    && pictures.len() < r.pictures as usize
+                {
+                    let picture = picture(r, &sim, d, body_spacing);
+                    let path = out.join(format!("renders/render_{frame_index:05}.png"));
+                    render::save(&picture, &path)?;
+                    pictures.push(picture);
+                }
+            }
+            frame_index += 1;
             next_frame += frame_interval;
             let wall = started.elapsed().as_secs_f64();
             progress(&Progress {
@@ -655,6 +697,9 @@ fn run_in_pool(
         threads: rayon::current_num_threads(),
         metrics: extra,
     };
+    if let Some(sheet) = render::contact_sheet(&pictures, 3) {
+        render::save(&sheet, &out.join("contact_sheet.png"))?;
+    }
     metrics.write(&out.join("metrics.csv"))?;
     if scene.output.frames {
         write_pvd(&out.join("frames.pvd"), &frames)?;
@@ -664,6 +709,43 @@ fn run_in_pool(
     }
     write_json(&out.join("summary.json"), &summary)?;
     Ok(summary)
+}
+
+/// A picture of the fluid and the body now.
+fn picture(
+    settings: &render::RenderSettings,
+    sim: &CoupledSimulation,
+    fluid_spacing: f32,
+    body_spacing: f32,
+) -> image::RgbImage {
+    let state = fluid_of(sim).state();
+    let pressures = state.pressures();
+    // The 98th percentile: single-particle pressure spikes would wash out the scale.
+    let mut sorted = pressures.to_vec();
+    sorted.sort_by(f32::total_cmp);
+    let max_pressure = sorted
+        .get(sorted.len().saturating_sub(1) * 98 / 100)
+        .copied()
+        .unwrap_or(0.0);
+    let fluid_color = |k: usize| render::fluid_color(settings, pressures[k], max_pressure);
+    let mut sets = vec![render::Splats {
+        positions: state.positions(),
+        radius: 0.5 * fluid_spacing,
+        color: &fluid_color,
+    }];
+    let stretch = sim
+        .body()
+        .map(|b| particle_stretch(b.springs(), b.state().positions()))
+        .unwrap_or_default();
+    let body_color = |k: usize| render::body_color(settings, stretch[k]);
+    if let Some(body) = sim.body() {
+        sets.push(render::Splats {
+            positions: body.state().positions(),
+            radius: 0.5 * body_spacing,
+            color: &body_color,
+        });
+    }
+    render::render(settings, &sets)
 }
 
 /// Every scene has water, so its simulation always holds a fluid.

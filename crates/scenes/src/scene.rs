@@ -1,5 +1,6 @@
 //! Scene descriptions, the built-in scenes, and `--set` overrides.
 
+use crate::render::RenderSettings;
 use crate::SceneError;
 use serde::{Deserialize, Serialize};
 use springsph_fluid::FluidParams;
@@ -159,6 +160,12 @@ pub struct OutputSettings {
     pub fps: f64,
     /// Write particle frames (`frames/*.vtu` + `frames.pvd`).
     pub frames: bool,
+    /// Also write each frame as binary PLY (`frames/*.ply`, for Blender or Houdini).
+    #[serde(default)]
+    pub ply: bool,
+    /// PNG pictures of the run (`renders/*.png` and `contact_sheet.png`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render: Option<RenderSettings>,
 }
 
 /// A closed (or open-topped) box tank of wall particles around `[min, max]` (m).
@@ -234,6 +241,19 @@ pub fn builtin_names() -> &'static [&'static str] {
 
 /// The built-in scene `name`.
 pub fn builtin(name: &str) -> Result<Scene, SceneError> {
+    let mut scene = builtin_without_pictures(name)?;
+    let mut render = RenderSettings::looking_at(scene.tank.min, scene.tank.max);
+    render.pictures = 6;
+    render.color_by = if scene.body.is_some() {
+        crate::render::ColorBy::Stretch
+    } else {
+        crate::render::ColorBy::Pressure
+    };
+    scene.output.render = Some(render);
+    Ok(scene)
+}
+
+fn builtin_without_pictures(name: &str) -> Result<Scene, SceneError> {
     match name {
         "dam-break" => Ok(dam_break()),
         "hydrostatic" => Ok(hydrostatic()),
@@ -283,6 +303,8 @@ fn dam_break() -> Scene {
         output: OutputSettings {
             fps: 100.0,
             frames: true,
+            ply: false,
+            render: None,
         },
         fluid,
         tank: TankSettings {
@@ -320,6 +342,8 @@ fn hydrostatic() -> Scene {
         output: OutputSettings {
             fps: 20.0,
             frames: true,
+            ply: false,
+            render: None,
         },
         fluid,
         tank: TankSettings {
@@ -360,6 +384,8 @@ fn membrane() -> Scene {
         output: OutputSettings {
             fps: 50.0,
             frames: true,
+            ply: false,
+            render: None,
         },
         fluid,
         tank: TankSettings {
@@ -419,6 +445,8 @@ fn falling_box() -> Scene {
         output: OutputSettings {
             fps: 50.0,
             frames: true,
+            ply: false,
+            render: None,
         },
         fluid,
         tank: TankSettings {
@@ -486,6 +514,8 @@ fn jellyfish() -> Scene {
         output: OutputSettings {
             fps: 50.0,
             frames: true,
+            ply: false,
+            render: None,
         },
         fluid,
         tank: TankSettings {

@@ -44,3 +44,63 @@ fn a_finished_run_is_not_overwritten_without_force() {
     run(&scene, &options, &mut |_| {}).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_tiny_run_writes_vtu_and_ply_frames_that_agree() {
+    let dir = std::env::temp_dir().join(format!("springsph-ply-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scene = builtin("membrane")
+        .unwrap()
+        .with_override("duration=0.001")
+        .unwrap()
+        .with_override("output.ply=true")
+        .unwrap();
+    let summary = run(&scene, &RunOptions::new(&dir), &mut |_| {}).unwrap();
+    for (file, count) in [
+        ("frame_00000", summary.fluid_particles),
+        ("frame_00001", summary.fluid_particles),
+        ("body_00001", summary.body_particles),
+    ] {
+        let mut f = std::fs::File::open(dir.join("frames").join(format!("{file}.ply"))).unwrap();
+        let ply = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new()
+            .read_ply(&mut f)
+            .unwrap();
+        let vertices = &ply.payload["vertex"];
+        assert_eq!(vertices.len(), count, "{file}");
+        let vtk = vtkio::Vtk::import(dir.join("frames").join(format!("{file}.vtu"))).unwrap();
+        let points: Vec<f32> = match vtk.data {
+            vtkio::model::DataSet::UnstructuredGrid { mut pieces, .. } => match pieces.remove(0) {
+                vtkio::model::Piece::Inline(piece) => piece.points.cast_into().unwrap(),
+                _ => panic!("expected an inline piece"),
+            },
+            _ => panic!("expected an unstructured grid"),
+        };
+        let float = |v: &ply_rs_bw::ply::DefaultElement, k: &str| match v[k] {
+            ply_rs_bw::ply::Property::Float(x) => x,
+            ref other => panic!("{k}: {other:?}"),
+        };
+        for (v, p) in vertices.iter().zip(points.chunks(3)) {
+            assert_eq!(
+                [float(v, "x"), float(v, "y"), float(v, "z")],
+                [p[0], p[1], p[2]]
+            );
+        }
+        if file.starts_with("body") {
+            assert!(float(&vertices[0], "length_ratio_density") > 0.0);
+            assert!(float(&vertices[0], "stretch") >= 1.0);
+            assert_eq!(vertices[0]["kind"], ply_rs_bw::ply::Property::UChar(1));
+        }
+    }
+    // The pictures show particles: pixels other than the background.
+    let sheet = image::open(dir.join("contact_sheet.png"))
+        .unwrap()
+        .to_rgb8();
+    let background = image::Rgb([245u8, 245, 240]);
+    let drawn = sheet.pixels().filter(|p| **p != background).count();
+    assert!(
+        drawn > 1000,
+        "{drawn} drawn pixels of {}",
+        sheet.width() * sheet.height()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

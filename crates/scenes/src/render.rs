@@ -1,0 +1,216 @@
+//! Pictures without ParaView: a small software point splatter (perspective camera, z-buffer,
+//! one shaded disc per particle) and a contact sheet of the run.
+
+use crate::SceneError;
+use glam::Vec3;
+use image::{Rgb, RgbImage};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// What colours the particles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ColorBy {
+    /// Fluid blue, bodies orange.
+    Kind,
+    /// Fluid by pressure (dark to light blue over [0, max]); bodies orange.
+    Pressure,
+    /// Bodies by stretch |r|/r0 over [1, 2] (orange to red); fluid blue.
+    Stretch,
+}
+
+/// Camera and picture settings of a scene (`output.render`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderSettings {
+    /// Pictures to render, spread evenly over the run's output frames (0: none).
+    pub pictures: u32,
+    /// Camera position (m).
+    pub eye: [f32; 3],
+    /// Point looked at (m).
+    pub target: [f32; 3],
+    /// Vertical field of view (degrees).
+    pub fov_deg: f32,
+    /// Picture width (pixels).
+    pub width: u32,
+    /// Picture height (pixels).
+    pub height: u32,
+    /// Colouring.
+    pub color_by: ColorBy,
+}
+
+impl RenderSettings {
+    /// A view from the front-right, above, of a tank `[min, max]`.
+    pub fn looking_at(min: [f32; 3], max: [f32; 3]) -> Self {
+        let (lo, hi) = (Vec3::from_array(min), Vec3::from_array(max));
+        let centre = 0.5 * (lo + hi);
+        let size = (hi - lo).length();
+        let eye = centre + Vec3::new(0.9, 0.7, 1.6).normalize() * (1.6 * size);
+        Self {
+            pictures: 0,
+            eye: eye.to_array(),
+            target: centre.to_array(),
+            fov_deg: 35.0,
+            width: 480,
+            height: 360,
+            color_by: ColorBy::Kind,
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), SceneError> {
+        let ok = self.width > 0
+            && self.height > 0
+            && self.width <= 8192
+            && self.height <= 8192
+            && self.fov_deg > 1.0
+            && self.fov_deg < 170.0
+            && Vec3::from_array(self.eye).is_finite()
+            && Vec3::from_array(self.target).is_finite()
+            && Vec3::from_array(self.eye) != Vec3::from_array(self.target);
+        if ok {
+            Ok(())
+        } else {
+            Err(SceneError::Invalid(
+                "output.render: width and height 1–8192, fov_deg in (1, 170), eye ≠ target".into(),
+            ))
+        }
+    }
+}
+
+/// One set of particles to draw.
+pub(crate) struct Splats<'a> {
+    pub positions: &'a [Vec3],
+    /// Particle radius (m).
+    pub radius: f32,
+    /// Colour of each particle.
+    pub color: &'a dyn Fn(usize) -> [f32; 3],
+}
+
+/// Colour of fluid particle `pressure` on a scale up to `max_pressure`.
+pub(crate) fn fluid_color(settings: &RenderSettings, pressure: f32, max_pressure: f32) -> [f32; 3] {
+    match settings.color_by {
+        ColorBy::Pressure => {
+            let t = (pressure / max_pressure.max(1e-6)).clamp(0.0, 1.0);
+            [0.1 + 0.5 * t, 0.25 + 0.65 * t, 0.55 + 0.45 * t]
+        }
+        _ => [0.2, 0.45, 0.9],
+    }
+}
+
+/// Colour of a body particle stretched `stretch` (|r|/r0).
+pub(crate) fn body_color(settings: &RenderSettings, stretch: f32) -> [f32; 3] {
+    match settings.color_by {
+        ColorBy::Stretch => {
+            let t = (stretch - 1.0).clamp(0.0, 1.0);
+            [1.0, 0.6 * (1.0 - t), 0.1]
+        }
+        _ => [1.0, 0.55, 0.1],
+    }
+}
+
+/// Renders the particle sets into a picture: perspective projection, nearest disc wins,
+/// shaded as spheres lit from the camera.
+pub(crate) fn render(settings: &RenderSettings, sets: &[Splats<'_>]) -> RgbImage {
+    let (w, h) = (settings.width as usize, settings.height as usize);
+    let eye = Vec3::from_array(settings.eye);
+    let forward = (Vec3::from_array(settings.target) - eye).normalize();
+    let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+    let up = right.cross(forward);
+    let focal = 0.5 * h as f32 / (0.5 * settings.fov_deg.to_radians()).tan();
+    let mut depth = vec![f32::INFINITY; w * h];
+    let mut pixels = vec![[0.96f32, 0.96, 0.94]; w * h];
+    for set in sets {
+        for (k, p) in set.positions.iter().enumerate() {
+            let rel = *p - eye;
+            let z = rel.dot(forward);
+            if z <= set.radius {
+                continue;
+            }
+            let cx = 0.5 * w as f32 + focal * rel.dot(right) / z;
+            let cy = 0.5 * h as f32 - focal * rel.dot(up) / z;
+            let r = (focal * set.radius / z).max(0.75);
+            let color = (set.color)(k);
+            let (x0, x1) = (
+                (cx - r).floor().max(0.0),
+                (cx + r).ceil().min(w as f32 - 1.0),
+            );
+            let (y0, y1) = (
+                (cy - r).floor().max(0.0),
+                (cy + r).ceil().min(h as f32 - 1.0),
+            );
+            if x0 > x1 || y0 > y1 {
+                continue;
+            }
+            for y in y0 as usize..=y1 as usize {
+                for x in x0 as usize..=x1 as usize {
+                    let (dx, dy) = ((x as f32 - cx) / r, (y as f32 - cy) / r);
+                    let d2 = dx * dx + dy * dy;
+                    if d2 > 1.0 {
+                        continue;
+                    }
+                    let bulge = (1.0 - d2).sqrt();
+                    let zp = z - bulge * set.radius;
+                    let slot = y * w + x;
+                    if zp < depth[slot] {
+                        depth[slot] = zp;
+                        let shade = 0.45 + 0.55 * bulge;
+                        pixels[slot] = color.map(|c| c * shade);
+                    }
+                }
+            }
+        }
+    }
+    let mut image = RgbImage::new(settings.width, settings.height);
+    for (slot, c) in pixels.iter().enumerate() {
+        let px = c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+        image.put_pixel((slot % w) as u32, (slot / w) as u32, Rgb(px));
+    }
+    image
+}
+
+/// Saves a picture as PNG.
+pub(crate) fn save(image: &RgbImage, path: &Path) -> Result<(), SceneError> {
+    image.save(path).map_err(|e| SceneError::io(path, e))
+}
+
+/// Tiles pictures (all the same size) into a sheet of `columns` columns.
+pub(crate) fn contact_sheet(pictures: &[RgbImage], columns: usize) -> Option<RgbImage> {
+    let first = pictures.first()?;
+    let (w, h) = first.dimensions();
+    let columns = columns.clamp(1, pictures.len());
+    let rows = pictures.len().div_ceil(columns);
+    let mut sheet = RgbImage::from_pixel(w * columns as u32, h * rows as u32, Rgb([255; 3]));
+    for (k, picture) in pictures.iter().enumerate() {
+        let (cx, cy) = ((k % columns) as u32 * w, (k / columns) as u32 * h);
+        image::imageops::replace(&mut sheet, picture, i64::from(cx), i64::from(cy));
+    }
+    Some(sheet)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_particle_in_view_colours_the_middle_and_leaves_the_corners() {
+        let mut settings = RenderSettings::looking_at([0.0; 3], [1.0; 3]);
+        settings.target = [0.0; 3];
+        settings.width = 64;
+        settings.height = 48;
+        let positions = [Vec3::ZERO];
+        let color = |_: usize| [1.0, 0.0, 0.0];
+        let image = render(
+            &settings,
+            &[Splats {
+                positions: &positions,
+                radius: 0.2,
+                color: &color,
+            }],
+        );
+        let middle = image.get_pixel(32, 24);
+        assert!(middle[0] > 200 && middle[1] < 50, "{middle:?}");
+        assert_eq!(image.get_pixel(0, 0), &Rgb([245, 245, 240]));
+        let sheet = contact_sheet(&[image.clone(), image.clone(), image], 2).unwrap();
+        assert_eq!(sheet.dimensions(), (128, 96));
+    }
+}
