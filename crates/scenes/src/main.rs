@@ -190,11 +190,22 @@ fn real_main() -> Result<(), SceneError> {
                         println!("  {key} = {v}");
                     }
                 }
+                let pictures = scene.output.render.as_ref().is_some_and(|r| r.pictures > 0);
                 println!(
-                    "output in {}: summary.json, metrics.csv{}",
+                    "output in {}: {}summary.json, metrics.csv{}{}",
                     out.display(),
+                    if pictures {
+                        "contact_sheet.png, renders/, "
+                    } else {
+                        ""
+                    },
                     if scene.output.frames {
                         ", frames.pvd (open in ParaView), walls.vtu"
+                    } else {
+                        ""
+                    },
+                    if scene.output.frames && scene.output.ply {
+                        ", frames/*.ply"
                     } else {
                         ""
                     }
