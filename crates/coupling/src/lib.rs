@@ -87,10 +87,10 @@ pub enum BodyVolumes {
     /// thin body with fluid on one side (a membrane under a load) gets the volume that makes
     /// fluid resting on it read the rest density, as at a wall; with fluid on both sides
     /// (a submerged bell) that fluid reads too much, since each side sees the other through
-    /// the sheet as well. On a solid body the surface particles get up to about three
-    /// times the interior volume, so the fluid keeps about half a fluid spacing farther away
-    /// than from the body's surface (measured in `falling-box`: it floated with 0.49 of its
-    /// volume submerged instead of 0.7).
+    /// the sheet as well. On a solid body the surface particles get more than the interior
+    /// ones (the 8 × 6 × 8 box of `falling-box`: 1.67 l0³ on average, 1.01 l0³ inside), so the
+    /// fluid is held off its surface (measured: that box floated with 0.49 of its volume
+    /// submerged instead of 0.7).
     Akinci,
     /// The volume of a lattice cell, `V_b = spacing³`: for solid bodies filled with particles
     /// at that spacing, whose particles together fill the body's volume, and for sheets with

@@ -186,6 +186,20 @@ pub struct TankSettings {
     pub side_friction: f32,
 }
 
+impl TankSettings {
+    /// A closed tank from the origin to `max` (m), two wall layers, no-slip everywhere.
+    pub fn closed(max: [f32; 3]) -> Self {
+        Self {
+            min: [0.0; 3],
+            max,
+            wall_layers: 2,
+            open_top: false,
+            floor_friction: 1.0,
+            side_friction: 1.0,
+        }
+    }
+}
+
 /// A block of fluid particles filling `[min, max]` (m) at the fluid's spacing.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -346,14 +360,7 @@ fn hydrostatic() -> Scene {
             render: None,
         },
         fluid,
-        tank: TankSettings {
-            min: [0.0, 0.0, 0.0],
-            max: [0.1, 0.3, 0.1],
-            wall_layers: 2,
-            open_top: false,
-            floor_friction: 1.0,
-            side_friction: 1.0,
-        },
+        tank: TankSettings::closed([0.1, 0.3, 0.1]),
         water: BlockSettings {
             min: [0.0, 0.0, 0.0],
             max: [0.1, 0.2, 0.1],
@@ -388,14 +395,7 @@ fn membrane() -> Scene {
             render: None,
         },
         fluid,
-        tank: TankSettings {
-            min: [0.0, 0.0, 0.0],
-            max: [width, 0.35, width],
-            wall_layers: 2,
-            open_top: false,
-            floor_friction: 1.0,
-            side_friction: 1.0,
-        },
+        tank: TankSettings::closed([width, 0.35, width]),
         water: BlockSettings {
             min: [0.0, 0.12, 0.0],
             max: [width, 0.25, width],
@@ -449,14 +449,7 @@ fn falling_box() -> Scene {
             render: None,
         },
         fluid,
-        tank: TankSettings {
-            min: [0.0, 0.0, 0.0],
-            max: [width, 0.2, width],
-            wall_layers: 2,
-            open_top: false,
-            floor_friction: 1.0,
-            side_friction: 1.0,
-        },
+        tank: TankSettings::closed([width, 0.2, width]),
         water: BlockSettings {
             min: [0.0, 0.0, 0.0],
             max: [width, depth, width],
@@ -492,8 +485,8 @@ fn falling_box() -> Scene {
 /// [`PulseSettings`]); each stroke pushes water out of the bell and drives it up its axis
 /// (+y). Water on both sides of the bell: its particles count as lattice volumes l0³ (a
 /// sheet of matter l0 thick between the two sides, see `BodyVolumeModel`); Akinci volumes,
-/// made for fluid on one side, make the water beside the bell read about 10 % too dense
-/// (measured: 3 m/s spurious speeds within 0.02 s). The water carved around the bell settles
+/// made for fluid on one side, make the water beside the bell read too dense (measured:
+/// 6 % compression and 3 m/s spurious speeds within 0.02 s). The water carved around the bell settles
 /// with damping for 0.3 s before the first pulse.
 fn jellyfish() -> Scene {
     let d = 0.01f32;
@@ -518,14 +511,7 @@ fn jellyfish() -> Scene {
             render: None,
         },
         fluid,
-        tank: TankSettings {
-            min: [0.0, 0.0, 0.0],
-            max: [width, height, width],
-            wall_layers: 2,
-            open_top: false,
-            floor_friction: 1.0,
-            side_friction: 1.0,
-        },
+        tank: TankSettings::closed([width, height, width]),
         water: BlockSettings {
             min: [0.0, 0.0, 0.0],
             max: [width, height, width],

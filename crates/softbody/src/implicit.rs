@@ -22,8 +22,10 @@ use faer::{Conj, MatMut, Par, Side};
 use glam::{DMat3, DVec3, Vec3};
 
 /// Free degrees of freedom from which the factorisation runs on the thread pool; below it the
-/// pool's wake-ups cost more than they save (measured: an 8 × 6 × 8 lattice, 1,152 unknowns,
-/// took 9.3 ms per step on two threads and 5.5 ms on one).
+/// pool's wake-ups cost more than they save. Measured: an 8 × 6 × 8 lattice, 1,152 unknowns,
+/// took 9.3 ms per step through faer's high-level solver on the two-thread pool and 5.5 ms on
+/// this path sequentially; the threshold itself is a guess between that and the 16³ lattice
+/// (12,288 unknowns), not a measured crossover.
 const PARALLEL_MIN_DOFS: usize = 12_000;
 
 /// The sparsity pattern and symbolic factorisation for one topology, with the buffers of the
