@@ -5,9 +5,11 @@
 //! error that names the nearest valid one), and [`run`] simulates it, writing
 //! `summary.json`, `metrics.csv`, ParaView frames (`frames.pvd`, `frames/*.vtu`), optional
 //! binary PLY frames (`output.ply`) and PNG pictures ([`render`]: `renders/*.png`,
-//! `contact_sheet.png`) into an output folder, refusing one that holds a finished run unless
-//! [`RunOptions::force`] is set. Progress goes to a callback; the library logs through `log`
-//! and never prints.
+//! `contact_sheet.png`) and plots of `metrics.csv` ([`plots`]: `plots/*.png` and `.svg`)
+//! into an output folder, refusing one that holds a finished run unless
+//! [`RunOptions::force`] is set. [`compare()`] runs variants of a scene (`--set key=a,b`) and puts
+//! their pictures, plots and summaries side by side. Progress goes to a callback; the library
+//! logs through `log` and never prints.
 //!
 //! Scenes now: `hydrostatic` (still water in a tank: bottom pressure against ρ0 g H),
 //! `dam-break` (Koshizuka & Oka 1996 geometry: surge front against two published experiments,
@@ -82,12 +84,15 @@
 //! ```
 
 mod body_metrics;
+pub mod compare;
 mod output;
+pub mod plots;
 pub mod render;
 mod runner;
 mod scene;
 pub mod validation;
 
+pub use compare::{compare, expand_variants, Comparison, Variant};
 pub use runner::{run, Progress, RunOptions, Summary};
 pub use scene::{
     builtin, builtin_names, load_scene, BlockSettings, BodyIntegrator, BodySettings, BodyShape,

@@ -1,9 +1,10 @@
-//! `springsph`: list, show and run the built-in scenes.
+//! `springsph`: list, show, run and compare scenes.
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use springsph_scenes::{
-    builtin, builtin_names, load_scene, run, Progress, RunOptions, Scene, SceneError,
+    builtin, builtin_names, compare, expand_variants, load_scene, run, Progress, RunOptions, Scene,
+    SceneError, Summary,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -38,28 +39,62 @@ enum Command {
         overrides: Vec<String>,
     },
     /// Run a scene and write its output.
-    Run {
-        /// Scene name (see `springsph list`) or a scene TOML file.
-        scene: String,
-        /// Output folder [default: out/SCENE-NAME].
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Simulated time in seconds (overrides the scene's duration).
-        #[arg(long, value_name = "SECONDS")]
-        time: Option<f64>,
-        /// Worker threads [default: one per core].
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Output frames per simulated second (overrides output.fps).
-        #[arg(long)]
-        fps: Option<f64>,
-        /// Replace a finished run in the output folder.
-        #[arg(long)]
-        force: bool,
-        /// Override a parameter: key.path=value (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
+    Run(RunArgs),
+    /// Run a scene once per listed value and put the runs side by side, e.g.
+    /// `compare membrane --set coupling.length_ratio_threshold=true,false` (the paper's Fig. 2).
+    Compare(RunArgs),
+    /// Redraw the plots of a finished run's metrics.csv into DIR/plots/.
+    Plot {
+        /// A run's output folder.
+        dir: PathBuf,
     },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scene name (see `springsph list`) or a scene TOML file.
+    scene: String,
+    /// Output folder [default: out/SCENE-NAME, compare: out/compare-SCENE-NAME].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Simulated time in seconds (overrides the scene's duration).
+    #[arg(long, value_name = "SECONDS")]
+    time: Option<f64>,
+    /// Worker threads [default: one per core].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output frames per simulated second (overrides output.fps).
+    #[arg(long)]
+    fps: Option<f64>,
+    /// Replace a finished run in the output folder.
+    #[arg(long)]
+    force: bool,
+    /// Override a parameter: key.path=value (repeatable); for compare, key.path=a,b,... lists
+    /// the values to run.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+impl RunArgs {
+    /// The scene with `overrides`, `--time` and `--fps` applied.
+    fn scene(&self, overrides: &[String]) -> Result<Scene, SceneError> {
+        let mut scene = load(&self.scene, overrides)?;
+        if let Some(t) = self.time {
+            scene.duration = t;
+        }
+        if let Some(f) = self.fps {
+            scene.output.fps = f;
+        }
+        Ok(scene)
+    }
+
+    fn options(&self, default_out: PathBuf) -> RunOptions {
+        RunOptions {
+            out_dir: self.out.clone().unwrap_or(default_out),
+            threads: self.threads,
+            force: self.force,
+        }
+    }
 }
 
 fn load(name: &str, overrides: &[String]) -> Result<Scene, SceneError> {
@@ -110,6 +145,52 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
+/// Shows one progress report on the bar.
+fn report(bar: &ProgressBar, prefix: &str, p: &Progress) {
+    let done = (p.time / p.duration).clamp(0.0, 1.0);
+    bar.set_position((1000.0 * done) as u64);
+    bar.set_message(format!(
+        "{prefix}t = {:.3}/{:.3} s, {} steps, {:.2e} particle-steps/s",
+        p.time, p.duration, p.steps, p.particle_steps_per_s
+    ));
+}
+
+/// The run's counts, speed and headline metrics.
+fn print_summary(summary: &Summary) {
+    println!(
+        "{}: {} fluid + {} body + {} wall particles, {} steps, {:.3} s simulated in {:.1} s ({:.2e} particle-steps/s, {} threads)",
+        summary.scene,
+        summary.fluid_particles,
+        summary.body_particles,
+        summary.wall_particles,
+        summary.steps,
+        summary.simulated_time_s,
+        summary.wall_time_s,
+        summary.particle_steps_per_s,
+        summary.threads
+    );
+    for key in [
+        "front_rms_error",
+        "front_rms_error_ko",
+        "front_rms_error_mm",
+        "bottom_pressure_pa",
+        "expected_bottom_pressure_pa",
+        "max_density_error",
+        "outside_tank_particles",
+        "max_penetrated_fluid_particles",
+        "max_body_stretch",
+        "min_length_ratio_density",
+        "submerged_fraction",
+        "settle_time_s",
+        "pulses",
+        "displacement_per_pulse_m",
+    ] {
+        if let Some(v) = summary.metrics.get(key) {
+            println!("  {key} = {v}");
+        }
+    }
+}
+
 fn real_main() -> Result<(), SceneError> {
     let cli = Cli::parse();
     init_logging(cli.verbose, cli.quiet);
@@ -123,76 +204,19 @@ fn real_main() -> Result<(), SceneError> {
         Command::Show { scene, overrides } => {
             print!("{}", load(&scene, &overrides)?.to_toml()?);
         }
-        Command::Run {
-            scene,
-            out,
-            time,
-            threads,
-            fps,
-            force,
-            overrides,
-        } => {
-            let mut scene = load(&scene, &overrides)?;
-            if let Some(t) = time {
-                scene.duration = t;
-            }
-            if let Some(f) = fps {
-                scene.output.fps = f;
-            }
-            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-            let options = RunOptions {
-                out_dir: out.clone(),
-                threads,
-                force,
-            };
+        Command::Run(args) => {
+            let scene = args.scene(&args.overrides)?;
+            let options = args.options(PathBuf::from("out").join(&scene.name));
             let bar = progress_bar(quiet);
-            let mut report = |p: &Progress| {
-                let done = (p.time / p.duration).clamp(0.0, 1.0);
-                bar.set_position((1000.0 * done) as u64);
-                bar.set_message(format!(
-                    "t = {:.3}/{:.3} s, {} steps, {:.2e} particle-steps/s",
-                    p.time, p.duration, p.steps, p.particle_steps_per_s
-                ));
-            };
-            let summary = run(&scene, &options, &mut report);
+            let summary = run(&scene, &options, &mut |p| report(&bar, "", p));
             bar.finish_and_clear();
             let summary = summary?;
             if !quiet {
-                println!(
-                    "{}: {} fluid + {} body + {} wall particles, {} steps, {:.3} s simulated in {:.1} s ({:.2e} particle-steps/s, {} threads)",
-                    summary.scene,
-                    summary.fluid_particles,
-                    summary.body_particles,
-                    summary.wall_particles,
-                    summary.steps,
-                    summary.simulated_time_s,
-                    summary.wall_time_s,
-                    summary.particle_steps_per_s,
-                    summary.threads
-                );
-                for key in [
-                    "front_rms_error",
-                    "front_rms_error_ko",
-                    "front_rms_error_mm",
-                    "bottom_pressure_pa",
-                    "expected_bottom_pressure_pa",
-                    "max_density_error",
-                    "outside_tank_particles",
-                    "max_penetrated_fluid_particles",
-                    "max_body_stretch",
-                    "min_length_ratio_density",
-                    "submerged_fraction",
-                    "settle_time_s",
-                    "pulses",
-                    "displacement_per_pulse_m",
-                ] {
-                    if let Some(v) = summary.metrics.get(key) {
-                        println!("  {key} = {v}");
-                    }
-                }
+                print_summary(&summary);
+                let out = &options.out_dir;
                 let pictures = scene.output.render.as_ref().is_some_and(|r| r.pictures > 0);
                 println!(
-                    "output in {}: {}summary.json, metrics.csv{}{}",
+                    "output in {}: {}summary.json, metrics.csv, plots/{}{}",
                     out.display(),
                     if pictures {
                         "contact_sheet.png, renders/, "
@@ -206,6 +230,44 @@ fn real_main() -> Result<(), SceneError> {
                     },
                     if scene.output.frames && scene.output.ply {
                         ", frames/*.ply"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
+        Command::Plot { dir } => {
+            let written = springsph_scenes::plots::write_plots(&dir)?;
+            if !quiet {
+                println!(
+                    "{} plots (PNG and SVG) in {}",
+                    written.len() / 2,
+                    dir.join("plots").display()
+                );
+            }
+        }
+        Command::Compare(args) => {
+            let (shared, variants) = expand_variants(&args.overrides)?;
+            let scene = args.scene(&shared)?;
+            let options =
+                args.options(PathBuf::from("out").join(format!("compare-{}", scene.name)));
+            let bar = progress_bar(quiet);
+            let count = variants.len();
+            let comparison = compare(&scene, &variants, &options, &mut |k, p| {
+                report(&bar, &format!("run {}/{count} ", k + 1), p)
+            });
+            bar.finish_and_clear();
+            let comparison = comparison?;
+            if !quiet {
+                for (variant, summary, dir) in &comparison.runs {
+                    println!("[{}] in {}", variant.label, dir.display());
+                    print_summary(summary);
+                }
+                println!(
+                    "side by side in {}: {}compare.md, plots/",
+                    options.out_dir.display(),
+                    if comparison.pictures.is_some() {
+                        "compare.png, "
                     } else {
                         ""
                     }

@@ -314,7 +314,7 @@ fn run_in_pool(
             return Err(SceneError::OutputExists(out.clone()));
         }
         // Frames and pictures of the old run would otherwise mix with the new ones.
-        for folder in ["frames", "renders"] {
+        for folder in ["frames", "renders", "plots"] {
             let old = out.join(folder);
             if old.exists() {
                 std::fs::remove_dir_all(&old).map_err(|e| SceneError::io(&old, e))?;
@@ -701,6 +701,7 @@ fn run_in_pool(
         render::save(&sheet, &out.join("contact_sheet.png"))?;
     }
     metrics.write(&out.join("metrics.csv"))?;
+    crate::plots::write_plots(out)?;
     if scene.output.frames {
         write_pvd(&out.join("frames.pvd"), &frames)?;
         if !body_frames.is_empty() {

@@ -1,7 +1,9 @@
 //! The repository's `scenes/*.toml` are the built-in scenes, and the command handles scene
 //! files and finished output folders as the README says.
 
-use springsph_scenes::{builtin, builtin_names, load_scene, run, RunOptions, SceneError};
+use springsph_scenes::{
+    builtin, builtin_names, compare, expand_variants, load_scene, run, RunOptions, SceneError,
+};
 use std::path::PathBuf;
 
 fn scenes_dir() -> PathBuf {
@@ -101,6 +103,60 @@ fn a_tiny_run_writes_vtu_and_ply_frames_that_agree() {
         drawn > 1000,
         "{drawn} drawn pixels of {}",
         sheet.width() * sheet.height()
+    );
+    // Plots of the metrics, in both formats.
+    for stem in ["energy", "density_error", "penetration", "stretch"] {
+        for ext in ["png", "svg"] {
+            let path = dir.join("plots").join(format!("{stem}.{ext}"));
+            assert!(path.exists(), "{} missing", path.display());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn compare_runs_each_variant_and_puts_the_pictures_side_by_side() {
+    let dir = std::env::temp_dir().join(format!("springsph-compare-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (shared, variants) = expand_variants(&[
+        "coupling.length_ratio_threshold=true,false".to_string(),
+        "duration=0.001".to_string(),
+    ])
+    .unwrap();
+    let mut scene = builtin("membrane").unwrap();
+    for o in &shared {
+        scene = scene.with_override(o).unwrap();
+    }
+    let options = RunOptions::new(&dir);
+    let comparison = compare(&scene, &variants, &options, &mut |_, _| {}).unwrap();
+    assert_eq!(comparison.runs.len(), 2);
+    let flags: Vec<_> = comparison
+        .runs
+        .iter()
+        .map(|(_, summary, _)| summary.metrics["length_ratio_threshold"].clone())
+        .collect();
+    assert_eq!(flags, [serde_json::json!(true), serde_json::json!(false)]);
+    let render = scene.output.render.as_ref().unwrap();
+    let side = image::open(comparison.pictures.as_ref().unwrap())
+        .unwrap()
+        .to_rgb8();
+    assert_eq!(side.width(), 2 * render.width, "two columns");
+    assert!(side.height() > render.height, "labels above the pictures");
+    let table = std::fs::read_to_string(&comparison.table).unwrap();
+    assert!(
+        table.contains("`coupling.length_ratio_threshold=false`"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| max_penetrated_fluid_particles |"),
+        "{table}"
+    );
+    assert!(dir.join("plots/penetration.svg").exists());
+    // A second comparison into the same folder is refused before anything runs.
+    let again = compare(&scene, &variants, &options, &mut |_, _| {});
+    assert!(
+        matches!(again, Err(SceneError::OutputExists(_))),
+        "{again:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
