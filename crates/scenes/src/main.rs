@@ -115,19 +115,47 @@ fn main() -> ExitCode {
     }
 }
 
-fn init_logging(verbose: u8, quiet: bool) {
+/// Logs through env_logger, hiding the progress bar while a line is written so that log lines
+/// and the bar never share a terminal line.
+struct BarLogger {
+    inner: env_logger::Logger,
+    bar: ProgressBar,
+}
+
+impl log::Log for BarLogger {
+    fn enabled(&self, metadata: &log::Metadata) -> bool {
+        self.inner.enabled(metadata)
+    }
+
+    fn log(&self, record: &log::Record) {
+        if self.inner.matches(record) {
+            self.bar.suspend(|| self.inner.log(record));
+        }
+    }
+
+    fn flush(&self) {
+        self.inner.flush();
+    }
+}
+
+fn init_logging(verbose: u8, quiet: bool, bar: ProgressBar) {
     let level = match (quiet, verbose) {
         (true, _) => log::LevelFilter::Error,
         (false, 0) => log::LevelFilter::Info,
         (false, 1) => log::LevelFilter::Debug,
         (false, _) => log::LevelFilter::Trace,
     };
-    env_logger::Builder::new()
+    let inner = env_logger::Builder::new()
         .filter_level(level)
         .format_timestamp(None)
         .format_target(false)
         .parse_env("SPRINGSPH_LOG")
-        .init();
+        .build();
+    let max_level = inner.filter();
+    // Only fails if a logger is already set, and none is at this point.
+    if log::set_boxed_logger(Box::new(BarLogger { inner, bar })).is_ok() {
+        log::set_max_level(max_level);
+    }
 }
 
 fn progress_bar(quiet: bool) -> ProgressBar {
@@ -193,7 +221,8 @@ fn print_summary(summary: &Summary) {
 
 fn real_main() -> Result<(), SceneError> {
     let cli = Cli::parse();
-    init_logging(cli.verbose, cli.quiet);
+    let bar = progress_bar(cli.quiet);
+    init_logging(cli.verbose, cli.quiet, bar.clone());
     let quiet = cli.quiet;
     match cli.command {
         Command::List => {
@@ -207,7 +236,6 @@ fn real_main() -> Result<(), SceneError> {
         Command::Run(args) => {
             let scene = args.scene(&args.overrides)?;
             let options = args.options(PathBuf::from("out").join(&scene.name));
-            let bar = progress_bar(quiet);
             let summary = run(&scene, &options, &mut |p| report(&bar, "", p));
             bar.finish_and_clear();
             let summary = summary?;
@@ -251,7 +279,6 @@ fn real_main() -> Result<(), SceneError> {
             let scene = args.scene(&shared)?;
             let options =
                 args.options(PathBuf::from("out").join(format!("compare-{}", scene.name)));
-            let bar = progress_bar(quiet);
             let count = variants.len();
             let comparison = compare(&scene, &variants, &options, &mut |k, p| {
                 report(&bar, &format!("run {}/{count} ", k + 1), p)
