@@ -51,9 +51,9 @@
 //! ```
 
 use glam::Vec3;
-use springsph_fluid::{FluidError, FluidSolver, PartnerParticles, StepReport};
+use springsph_fluid::{FluidError, FluidSnapshot, FluidSolver, PartnerParticles, StepReport};
 use springsph_neighbors::PairFilter;
-use springsph_softbody::{BodyError, SoftBody, Springs};
+use springsph_softbody::{BodyError, BodySnapshot, SoftBody, Springs};
 
 /// Errors of the coupled step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -203,6 +203,20 @@ pub fn body_volumes(positions: &[Vec3], support_radius: f32) -> Result<Vec<f32>,
     Ok(springsph_fluid::akinci_volumes(positions, support_radius)?)
 }
 
+/// What carries a [`CoupledSimulation`] from one step to the next, for checkpoints.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct CoupledSnapshot {
+    /// The fluid's part, if the simulation has a fluid.
+    pub fluid: Option<FluidSnapshot>,
+    /// The body's part, if it has a body.
+    pub body: Option<BodySnapshot>,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+}
+
 /// A fluid and a set of bodies stepped together (either may be absent).
 #[derive(Debug)]
 pub struct CoupledSimulation {
@@ -291,6 +305,55 @@ impl CoupledSimulation {
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// Copies the state that carries over between steps into `snapshot`, reusing its buffers
+    /// (cheap enough to take every step, for a last good state to fall back on).
+    pub fn snapshot_into(&self, snapshot: &mut CoupledSnapshot) {
+        match (&self.fluid, &mut snapshot.fluid) {
+            (Some(f), Some(s)) => f.snapshot_into(s),
+            (Some(f), slot) => *slot = Some(f.snapshot()),
+            (None, slot) => *slot = None,
+        }
+        match (&self.body, &mut snapshot.body) {
+            (Some(b), Some(s)) => b.snapshot_into(s),
+            (Some(b), slot) => *slot = Some(b.snapshot()),
+            (None, slot) => *slot = None,
+        }
+        snapshot.time = self.time;
+        snapshot.steps = self.steps;
+    }
+
+    /// A new [`CoupledSnapshot`].
+    pub fn snapshot(&self) -> CoupledSnapshot {
+        let mut snapshot = CoupledSnapshot::default();
+        self.snapshot_into(&mut snapshot);
+        snapshot
+    }
+
+    /// Puts a [`CoupledSnapshot`] of a simulation built the same way back; the following
+    /// steps are bit-identical to the snapshotted run's with the same thread count. The
+    /// coupling's per-step arrays (length-ratio densities, body rest densities) are
+    /// recomputed by the next step.
+    pub fn restore(&mut self, snapshot: &CoupledSnapshot) -> Result<(), CouplingError> {
+        let mismatch = |name| CouplingError::InvalidParameter {
+            name,
+            value: 0.0,
+            rule: "the snapshot is of a simulation with different parts",
+        };
+        match (self.fluid.as_mut(), snapshot.fluid.as_ref()) {
+            (Some(f), Some(s)) => f.restore(s)?,
+            (None, None) => {}
+            _ => return Err(mismatch("fluid")),
+        }
+        match (self.body.as_mut(), snapshot.body.as_ref()) {
+            (Some(b), Some(s)) => b.restore(s)?,
+            (None, None) => {}
+            _ => return Err(mismatch("body")),
+        }
+        self.time = snapshot.time;
+        self.steps = snapshot.steps;
+        Ok(())
     }
 
     /// One coupled step; returns the time step taken (s).

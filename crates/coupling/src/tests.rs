@@ -151,3 +151,45 @@ fn single_sided_simulations_run_alone() {
     };
     assert!(CoupledSimulation::new(None, None, bad).is_err());
 }
+
+#[test]
+fn a_restored_snapshot_replays_the_same_steps_bit_for_bit() {
+    for integrator in [
+        Integrator::ImplicitEuler,
+        Integrator::SymplecticEuler { max_substeps: 1000 },
+    ] {
+        let mut sim = coupled(7, 0.3, integrator);
+        for _ in 0..5 {
+            sim.step().unwrap();
+        }
+        let snapshot = sim.snapshot();
+        let run = |sim: &mut CoupledSimulation| {
+            for _ in 0..10 {
+                sim.step().unwrap();
+            }
+            (
+                sim.fluid().unwrap().state().positions().to_vec(),
+                sim.body().unwrap().state().velocities().to_vec(),
+                sim.time(),
+            )
+        };
+        let first = run(&mut sim);
+        // Restore into a fresh simulation built the same way.
+        let mut fresh = coupled(7, 0.3, integrator);
+        fresh.restore(&snapshot).unwrap();
+        assert_eq!(run(&mut fresh), first);
+        // And into the same one, after it ran on.
+        sim.restore(&snapshot).unwrap();
+        assert_eq!(run(&mut sim), first);
+    }
+}
+
+#[test]
+fn a_snapshot_of_another_simulation_is_refused() {
+    let mut sim = coupled(1, 0.1, Integrator::ImplicitEuler);
+    let mut snapshot = sim.snapshot();
+    snapshot.fluid.as_mut().unwrap().positions.pop();
+    assert!(sim.restore(&snapshot).is_err());
+    snapshot.fluid = None;
+    assert!(sim.restore(&snapshot).is_err());
+}

@@ -46,7 +46,7 @@ mod state;
 pub use boundary::{akinci_volumes, Boundary};
 pub use params::{EquationOfState, FluidParams, PressureForce, TimeStepPolicy};
 pub use partner::PartnerParticles;
-pub use solver::{FluidDiagnostics, FluidSolver, StepLimit, StepReport};
+pub use solver::{FluidDiagnostics, FluidSnapshot, FluidSolver, StepLimit, StepReport};
 pub use state::FluidState;
 
 use rayon::prelude::*;

@@ -66,6 +66,29 @@ pub(crate) struct Kernels {
     pub(crate) viscosity: Viscosity,
 }
 
+/// What carries a [`FluidSolver`] from one step to the next, for checkpoints: see
+/// [`FluidSolver::snapshot_into`] and [`FluidSolver::restore`].
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct FluidSnapshot {
+    /// Positions (m), in storage order.
+    pub positions: Vec<Vec3>,
+    /// Velocities (m/s).
+    pub velocities: Vec<Vec3>,
+    /// Masses (kg).
+    pub masses: Vec<f32>,
+    /// Per-particle rest densities (kg/m³).
+    pub rest_densities: Vec<f32>,
+    /// Stable ids (storage order changes with reordering).
+    pub ids: Vec<u32>,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Velocity damping (1/s).
+    pub velocity_damping: f32,
+}
+
 /// A weakly compressible SPH fluid in a static boundary. See the crate documentation.
 #[derive(Debug)]
 pub struct FluidSolver {
@@ -424,6 +447,91 @@ impl FluidSolver {
             return Err(bad("velocity", i));
         }
         Ok(())
+    }
+
+    /// Copies what carries over from one step to the next into `snapshot`, reusing its
+    /// buffers: the particle arrays in storage order, the clock and the velocity damping.
+    /// Densities, pressures and accelerations are recomputed by every step, so they are not
+    /// kept. [`FluidSolver::restore`] puts it back.
+    pub fn snapshot_into(&self, snapshot: &mut FluidSnapshot) {
+        let s = &self.state;
+        let copy = |dst: &mut Vec<Vec3>, src: &[Vec3]| {
+            dst.clear();
+            dst.extend_from_slice(src);
+        };
+        copy(&mut snapshot.positions, &s.positions);
+        copy(&mut snapshot.velocities, &s.velocities);
+        snapshot.masses.clear();
+        snapshot.masses.extend_from_slice(&s.masses);
+        snapshot.rest_densities.clear();
+        snapshot.rest_densities.extend_from_slice(&s.rest_densities);
+        snapshot.ids.clear();
+        snapshot.ids.extend_from_slice(&s.ids);
+        snapshot.time = self.time;
+        snapshot.steps = self.steps;
+        snapshot.velocity_damping = self.velocity_damping;
+    }
+
+    /// A new [`FluidSnapshot`] of the solver.
+    pub fn snapshot(&self) -> FluidSnapshot {
+        let mut snapshot = FluidSnapshot::default();
+        self.snapshot_into(&mut snapshot);
+        snapshot
+    }
+
+    /// Puts a [`FluidSnapshot`] of a solver built the same way (same particle count) back:
+    /// the following steps are bit-identical to those the snapshotted solver would have
+    /// taken with the same thread count. Fails, changing nothing, if the snapshot does not fit.
+    pub fn restore(&mut self, snapshot: &FluidSnapshot) -> Result<(), FluidError> {
+        let n = self.state.len();
+        let lengths = [
+            ("positions", snapshot.positions.len()),
+            ("velocities", snapshot.velocities.len()),
+            ("masses", snapshot.masses.len()),
+            ("rest_densities", snapshot.rest_densities.len()),
+            ("ids", snapshot.ids.len()),
+        ];
+        for (name, found) in lengths {
+            if found != n {
+                return Err(FluidError::LengthMismatch {
+                    name,
+                    expected: n,
+                    found,
+                });
+            }
+        }
+        let mut seen = vec![false; n];
+        for &id in &snapshot.ids {
+            match seen.get_mut(id as usize) {
+                Some(slot) if !*slot => *slot = true,
+                _ => {
+                    return Err(FluidError::InvalidParameter {
+                        name: "ids",
+                        value: f64::from(id),
+                        rule: "must be a permutation of 0..n",
+                    })
+                }
+            }
+        }
+        crate::check_non_negative("velocity_damping", snapshot.velocity_damping)?;
+        if !(snapshot.time.is_finite() && snapshot.time >= 0.0) {
+            return Err(FluidError::InvalidParameter {
+                name: "time",
+                value: snapshot.time,
+                rule: "must be finite and >= 0",
+            });
+        }
+        let s = &mut self.state;
+        s.positions.copy_from_slice(&snapshot.positions);
+        s.velocities.copy_from_slice(&snapshot.velocities);
+        s.masses.copy_from_slice(&snapshot.masses);
+        s.rest_densities.copy_from_slice(&snapshot.rest_densities);
+        s.ids.copy_from_slice(&snapshot.ids);
+        self.time = snapshot.time;
+        self.steps = snapshot.steps;
+        self.velocity_damping = snapshot.velocity_damping;
+        self.state.validate()?;
+        self.check_finite()
     }
 
     /// Energy, momentum and density error of the current state.

@@ -52,6 +52,21 @@ pub struct StepReport {
     pub substeps: u32,
 }
 
+/// What carries a [`SoftBody`] from one step to the next, for checkpoints: see
+/// [`SoftBody::snapshot_into`] and [`SoftBody::restore`].
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BodySnapshot {
+    /// Positions (m).
+    pub positions: Vec<Vec3>,
+    /// Velocities (m/s).
+    pub velocities: Vec<Vec3>,
+    /// Rest length of each spring (m).
+    pub rest_lengths: Vec<f32>,
+    /// Simulated time (s).
+    pub time: f64,
+}
+
 /// A mass-spring body: particles, springs and an integrator.
 #[derive(Debug)]
 pub struct SoftBody {
@@ -297,6 +312,82 @@ impl SoftBody {
                     *x = x64.as_vec3();
                 }
             });
+    }
+
+    /// Copies what carries over from one step to the next into `snapshot`, reusing its
+    /// buffers: positions, velocities, the springs' rest lengths (a pulse changes them) and
+    /// the clock. Forces are recomputed by every step. [`SoftBody::restore`] puts it back.
+    pub fn snapshot_into(&self, snapshot: &mut BodySnapshot) {
+        snapshot.positions.clear();
+        snapshot.positions.extend_from_slice(&self.state.positions);
+        snapshot.velocities.clear();
+        snapshot
+            .velocities
+            .extend_from_slice(&self.state.velocities);
+        snapshot.rest_lengths.clear();
+        snapshot
+            .rest_lengths
+            .extend_from_slice(self.springs.rest_lengths());
+        snapshot.time = self.time;
+    }
+
+    /// A new [`BodySnapshot`] of the body.
+    pub fn snapshot(&self) -> BodySnapshot {
+        let mut snapshot = BodySnapshot::default();
+        self.snapshot_into(&mut snapshot);
+        snapshot
+    }
+
+    /// Puts a [`BodySnapshot`] of a body built the same way back (same particles and
+    /// springs); fails, changing nothing, if it does not fit or holds non-finite values.
+    pub fn restore(&mut self, snapshot: &BodySnapshot) -> Result<(), BodyError> {
+        let n = self.state.len();
+        for (name, expected, found) in [
+            ("positions", n, snapshot.positions.len()),
+            ("velocities", n, snapshot.velocities.len()),
+            (
+                "rest_lengths",
+                self.springs.rest_lengths().len(),
+                snapshot.rest_lengths.len(),
+            ),
+        ] {
+            if found != expected {
+                return Err(BodyError::SizeMismatch {
+                    name,
+                    expected,
+                    found,
+                });
+            }
+        }
+        for &r in &snapshot.rest_lengths {
+            crate::check_non_negative("rest_length", r)?;
+        }
+        if !(snapshot.time.is_finite() && snapshot.time >= 0.0) {
+            return Err(BodyError::InvalidParameter {
+                name: "time",
+                value: snapshot.time,
+                rule: "must be finite and >= 0",
+            });
+        }
+        for (quantity, values) in [
+            ("position", &snapshot.positions),
+            ("velocity", &snapshot.velocities),
+        ] {
+            if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+                return Err(BodyError::Diverged {
+                    quantity,
+                    index,
+                    id: self.state.ids[index],
+                });
+            }
+        }
+        self.state.positions.copy_from_slice(&snapshot.positions);
+        self.state.velocities.copy_from_slice(&snapshot.velocities);
+        self.springs
+            .rest_lengths_mut()
+            .copy_from_slice(&snapshot.rest_lengths);
+        self.time = snapshot.time;
+        Ok(())
     }
 
     fn check_finite(&self) -> Result<(), BodyError> {

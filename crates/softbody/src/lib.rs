@@ -47,7 +47,7 @@ pub mod shapes;
 mod springs;
 mod state;
 
-pub use body::{BodyParams, Integrator, SoftBody, StepReport};
+pub use body::{BodyParams, BodySnapshot, Integrator, SoftBody, StepReport};
 pub use springs::Springs;
 pub use state::BodyState;
 
