@@ -293,7 +293,7 @@ impl Pulse {
 /// particle was not on the rim (the lowest `2 l0` of the bell at rest, where water flows
 /// round the edge legitimately). Particles that leave the bell's neighbourhood forget their
 /// side.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct BellCrossings {
     near: f32,
     rim: Vec<bool>,

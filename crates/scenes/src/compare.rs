@@ -190,8 +190,7 @@ pub fn compare(
     }
     let plots = plots::plot_runs(&tables, &plots_dir)?;
     let table = out.join("compare.md");
-    std::fs::write(&table, summary_table(&base.name, &runs))
-        .map_err(|e| SceneError::io(&table, e))?;
+    crate::output::write_bytes(&table, summary_table(&base.name, &runs).as_bytes())?;
     Ok(Comparison {
         runs,
         pictures,

@@ -84,6 +84,7 @@
 //! ```
 
 mod body_metrics;
+pub mod checkpoint;
 pub mod compare;
 mod output;
 pub mod plots;
@@ -93,7 +94,7 @@ mod scene;
 pub mod validation;
 
 pub use compare::{compare, expand_variants, Comparison, Variant};
-pub use runner::{run, Progress, RunOptions, Summary};
+pub use runner::{resume, run, Progress, RunOptions, Summary};
 pub use scene::{
     builtin, builtin_names, load_scene, BlockSettings, BodyIntegrator, BodySettings, BodyShape,
     BodyVolumeModel, CouplingSettings, FixedParticles, OutputSettings, PulseSettings, Scene,
@@ -139,6 +140,26 @@ pub enum SceneError {
     /// The output folder holds a finished run and overwriting was not asked for.
     #[error("{} holds a finished run (summary.json); pass --force to replace it, or --out another folder", .0.display())]
     OutputExists(PathBuf),
+    /// The output folder holds an interrupted run (a checkpoint) and replacing it was not
+    /// asked for.
+    #[error("{} holds an interrupted run (checkpoint.bin): `springsph resume {}` continues it; pass --force to replace it, or --out another folder", .0.display(), .0.display())]
+    InterruptedRunExists(PathBuf),
+    /// The simulation blew up: a non-finite value or a particle faster than the scene allows.
+    #[error("the simulation blew up in step {step} (t = {time:.6} s): {kind} particle {id} reached {what}; {saved}")]
+    BlowUp {
+        /// The step that failed (1-based).
+        step: u64,
+        /// Simulated time before that step (s).
+        time: f64,
+        /// `fluid` or `body`.
+        kind: &'static str,
+        /// The particle's stable id.
+        id: u32,
+        /// Which quantity went wrong, and how.
+        what: String,
+        /// Where the last good state was written.
+        saved: String,
+    },
     /// A file could not be written or read.
     #[error("{path}: {message}")]
     Io {

@@ -3,8 +3,8 @@
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use springsph_scenes::{
-    builtin, builtin_names, compare, expand_variants, load_scene, run, Progress, RunOptions, Scene,
-    SceneError, Summary,
+    builtin, builtin_names, compare, expand_variants, load_scene, resume, run, Progress,
+    RunOptions, Scene, SceneError, Summary,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -43,6 +43,15 @@ enum Command {
     /// Run a scene once per listed value and put the runs side by side, e.g.
     /// `compare membrane --set coupling.length_ratio_threshold=true,false` (the paper's Fig. 2).
     Compare(RunArgs),
+    /// Continue an interrupted run from its checkpoint (DIR/checkpoint.bin).
+    Resume {
+        /// The run's output folder.
+        dir: PathBuf,
+        /// Worker threads [default: as many as the interrupted run had, which makes the result
+        /// bit-identical to an uninterrupted run].
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Redraw the plots of a finished run's metrics.csv into DIR/plots/.
     Plot {
         /// A run's output folder.
@@ -66,9 +75,13 @@ struct RunArgs {
     /// Output frames per simulated second (overrides output.fps).
     #[arg(long)]
     fps: Option<f64>,
-    /// Replace a finished run in the output folder.
+    /// Replace a finished or interrupted run in the output folder.
     #[arg(long)]
     force: bool,
+    /// Write a checkpoint every SECONDS of simulated time (`springsph resume DIR` continues
+    /// from the latest).
+    #[arg(long, value_name = "SECONDS")]
+    checkpoint_every: Option<f64>,
     /// Override a parameter: key.path=value (repeatable); for compare, key.path=a,b,... lists
     /// the values to run.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -93,6 +106,7 @@ impl RunArgs {
             out_dir: self.out.clone().unwrap_or(default_out),
             threads: self.threads,
             force: self.force,
+            checkpoint_every: self.checkpoint_every,
         }
     }
 }
@@ -262,6 +276,15 @@ fn real_main() -> Result<(), SceneError> {
                         ""
                     }
                 );
+            }
+        }
+        Command::Resume { dir, threads } => {
+            let summary = resume(&dir, threads, &mut |p| report(&bar, "", p));
+            bar.finish_and_clear();
+            let summary = summary?;
+            if !quiet {
+                print_summary(&summary);
+                println!("output in {}", dir.display());
             }
         }
         Command::Plot { dir } => {

@@ -55,6 +55,54 @@ impl FrameData<'_> {
     }
 }
 
+/// Writes a file so that it is never seen half-written: `write` fills a hidden temporary
+/// `.NAME.partial.EXT` beside `path` (same extension, since some writers pick the format by
+/// it), which is then renamed over `path` in one step. A process killed mid-write leaves at
+/// most the temporary file, which the next run into the folder removes.
+pub(crate) fn atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), SceneError>,
+) -> Result<(), SceneError> {
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| SceneError::io(path, "not a file name"))?;
+    let temporary = path.with_file_name(partial_name(name));
+    write(&temporary)?;
+    std::fs::rename(&temporary, path).map_err(|e| SceneError::io(path, e))
+}
+
+/// The temporary name [`atomically`] writes `name` under.
+fn partial_name(name: &str) -> String {
+    match name.rsplit_once('.') {
+        Some((stem, ext)) => format!(".{stem}.partial.{ext}"),
+        None => format!(".{name}.partial"),
+    }
+}
+
+/// True for a temporary file [`atomically`] left behind.
+pub(crate) fn is_partial(name: &str) -> bool {
+    name.starts_with('.') && name.contains(".partial")
+}
+
+/// Removes temporary files a killed run left in `dir` (not recursive).
+pub(crate) fn remove_partials(dir: &Path) -> Result<(), SceneError> {
+    if !dir.exists() {
+        return Ok(());
+    }
+    for entry in std::fs::read_dir(dir).map_err(|e| SceneError::io(dir, e))? {
+        let path = entry.map_err(|e| SceneError::io(dir, e))?.path();
+        if path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(is_partial)
+        {
+            std::fs::remove_file(&path).map_err(|e| SceneError::io(&path, e))?;
+        }
+    }
+    Ok(())
+}
+
 fn flatten(v: &[Vec3]) -> Vec<f32> {
     v.iter().flat_map(|p| p.to_array()).collect()
 }
@@ -111,7 +159,9 @@ pub(crate) fn write_vtu(path: &Path, data: &FrameData<'_>) -> Result<(), SceneEr
             },
         }),
     };
-    vtk.export(path).map_err(|e| SceneError::io(path, e))
+    atomically(path, |tmp| {
+        vtk.export(tmp).map_err(|e| SceneError::io(path, e))
+    })
 }
 
 /// Writes `data` as a binary little-endian PLY point cloud (Blender, Houdini, MeshLab): one
@@ -179,12 +229,21 @@ pub(crate) fn write_ply(path: &Path, data: &FrameData<'_>) -> Result<(), SceneEr
         })
         .collect();
     ply.payload.insert("vertex".into(), vertices);
-    let file = std::fs::File::create(path).map_err(|e| SceneError::io(path, e))?;
-    let mut out = std::io::BufWriter::new(file);
-    ply_rs_bw::writer::Writer::new()
-        .write_ply(&mut out, &mut ply)
-        .map_err(|e| SceneError::io(path, e))?;
-    std::io::Write::flush(&mut out).map_err(|e| SceneError::io(path, e))
+    atomically(path, |tmp| {
+        let file = std::fs::File::create(tmp).map_err(|e| SceneError::io(path, e))?;
+        let mut out = std::io::BufWriter::new(file);
+        ply_rs_bw::writer::Writer::new()
+            .write_ply(&mut out, &mut ply)
+            .map_err(|e| SceneError::io(path, e))?;
+        std::io::Write::flush(&mut out).map_err(|e| SceneError::io(path, e))
+    })
+}
+
+/// Writes `bytes` to `path` atomically.
+pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
+    atomically(path, |tmp| {
+        std::fs::write(tmp, bytes).map_err(|e| SceneError::io(path, e))
+    })
 }
 
 /// Writes a ParaView `.pvd` collection listing `(time, file)` frames.
@@ -200,11 +259,11 @@ pub(crate) fn write_pvd(path: &Path, frames: &[(f64, PathBuf)]) -> Result<(), Sc
         );
     }
     text.push_str("  </Collection>\n</VTKFile>\n");
-    std::fs::write(path, text).map_err(|e| SceneError::io(path, e))
+    write_bytes(path, text.as_bytes())
 }
 
 /// A CSV table written at the end of a run.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct CsvTable {
     header: Vec<String>,
     rows: Vec<Vec<f64>>,
@@ -226,6 +285,6 @@ impl CsvTable {
             text.push_str(&cells.join(","));
             text.push('\n');
         }
-        std::fs::write(path, text).map_err(|e| SceneError::io(path, e))
+        write_bytes(path, text.as_bytes())
     }
 }

@@ -283,13 +283,15 @@ fn draw_both(
     }
     let image = image::RgbImage::from_raw(size.0, size.1, pixels)
         .ok_or_else(|| SceneError::io(&png, "plot buffer has the wrong size"))?;
-    image.save(&png).map_err(|e| SceneError::io(&png, e))?;
+    crate::output::atomically(&png, |tmp| {
+        image.save(tmp).map_err(|e| SceneError::io(&png, e))
+    })?;
     let svg = dir.join(format!("{stem}.svg"));
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+    crate::output::atomically(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, size).into_drawing_area();
         draw(&root, title, axes, series).map_err(|e| SceneError::io(&svg, e))?;
-        root.present().map_err(|e| SceneError::io(&svg, e))?;
-    }
+        root.present().map_err(|e| SceneError::io(&svg, e))
+    })?;
     Ok([png, svg])
 }
 

@@ -170,7 +170,9 @@ pub(crate) fn render(settings: &RenderSettings, sets: &[Splats<'_>]) -> RgbImage
 
 /// Saves a picture as PNG.
 pub(crate) fn save(image: &RgbImage, path: &Path) -> Result<(), SceneError> {
-    image.save(path).map_err(|e| SceneError::io(path, e))
+    crate::output::atomically(path, |tmp| {
+        image.save(tmp).map_err(|e| SceneError::io(path, e))
+    })
 }
 
 /// Tiles pictures (all the same size) into a sheet of `columns` columns.

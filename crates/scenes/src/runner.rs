@@ -1,13 +1,14 @@
 //! Running a scene and measuring it.
 
 use crate::body_metrics::{self, BellCrossings, Pulse};
-use crate::output::{write_ply, write_pvd, write_vtu, CsvTable, FrameData, ParticleKind};
+use crate::checkpoint::{self, Checkpoint};
+use crate::output::{self, write_ply, write_pvd, write_vtu, CsvTable, FrameData, ParticleKind};
 use crate::render;
 use crate::validation::front_rms_error;
 use crate::{BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles};
 use crate::{Scene, SceneError, SceneKind};
 use glam::Vec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use springsph_coupling::{BodyVolumes, CoupledSimulation, CouplingParams};
 use springsph_fluid::{sampling, Boundary, FluidSolver, FluidState};
@@ -26,6 +27,9 @@ pub struct RunOptions {
     /// Replace a finished run (a `summary.json`) in `out_dir`; without it such a folder is
     /// an error ([`SceneError::OutputExists`]), so no run is overwritten silently.
     pub force: bool,
+    /// Write a checkpoint (`checkpoint.bin`) every this many simulated seconds (`None`:
+    /// none); [`resume`] continues from the latest.
+    pub checkpoint_every: Option<f64>,
 }
 
 impl RunOptions {
@@ -35,6 +39,7 @@ impl RunOptions {
             out_dir: out_dir.into(),
             threads: None,
             force: false,
+            checkpoint_every: None,
         }
     }
 }
@@ -97,7 +102,44 @@ pub fn run(
     let pool = builder
         .build()
         .map_err(|e| SceneError::Invalid(format!("thread pool: {e}")))?;
-    pool.install(|| run_in_pool(scene, options, progress))
+    if let Some(every) = options.checkpoint_every {
+        if !(every.is_finite() && every > 0.0) {
+            return Err(SceneError::Invalid(format!(
+                "--checkpoint-every must be > 0 s, got {every}"
+            )));
+        }
+    }
+    pool.install(|| run_in_pool(scene, options, progress, None))
+}
+
+/// Continues the interrupted run in `dir` from its checkpoint (`checkpoint.bin`), with the
+/// checkpoint's scene and checkpoint interval, on `threads` worker threads (`None`: as many as
+/// the interrupted run had, which makes the result bit-identical to an uninterrupted run).
+/// Refuses a finished run.
+pub fn resume(
+    dir: &Path,
+    threads: Option<usize>,
+    progress: &mut (dyn FnMut(&Progress) + Send),
+) -> Result<Summary, SceneError> {
+    if dir.join("summary.json").exists() {
+        return Err(SceneError::OutputExists(dir.to_path_buf()));
+    }
+    let checkpoint = checkpoint::read(dir)?;
+    let scene = Scene::from_toml(
+        &checkpoint.scene_toml,
+        &dir.join(checkpoint::FILE).display().to_string(),
+    )?;
+    let options = RunOptions {
+        out_dir: dir.to_path_buf(),
+        threads: Some(threads.unwrap_or(checkpoint.threads)),
+        force: false,
+        checkpoint_every: checkpoint.checkpoint_every,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads.unwrap_or(1).max(1))
+        .build()
+        .map_err(|e| SceneError::Invalid(format!("thread pool: {e}")))?;
+    pool.install(|| run_in_pool(&scene, &options, progress, Some(checkpoint)))
 }
 
 /// Fluid-only metrics that depend on the tank geometry.
@@ -164,6 +206,7 @@ fn run_in_pool(
     scene: &Scene,
     options: &RunOptions,
     progress: &mut (dyn FnMut(&Progress) + Send),
+    resume: Option<Checkpoint>,
 ) -> Result<Summary, SceneError> {
     if !(scene.duration.is_finite() && scene.duration > 0.0) {
         return Err(SceneError::Invalid(format!(
@@ -270,7 +313,7 @@ fn run_in_pool(
         }
         _ => None,
     };
-    let mut crossings = match (&layout, body.as_ref()) {
+    let crossings = match (&layout, body.as_ref()) {
         (BodyLayout::Bell { centre, .. }, Some(b)) => Some(BellCrossings::new(
             b.state().positions(),
             *centre,
@@ -301,30 +344,35 @@ fn run_in_pool(
         )));
     }
     fluid_mut(&mut sim).set_velocity_damping(scene.settle_damping)?;
-    let mut settling = scene.settle_time > 0.0;
-    if !settling {
+    let resuming = resume.is_some();
+    let mut record = RunRecord {
+        settling: scene.settle_time > 0.0,
+        crossings,
+        next_checkpoint: options.checkpoint_every.unwrap_or(f64::INFINITY),
+        ..RunRecord::default()
+    };
+    if !record.settling {
         fluid_mut(&mut sim).set_velocity_damping(0.0)?;
     }
-    let mut settled_bottom_pressure = (0.0f64, 0usize);
-    let mut settled_time = 0.0f64;
-
-    let out = &options.out_dir;
-    if out.join("summary.json").exists() {
-        if !options.force {
-            return Err(SceneError::OutputExists(out.clone()));
-        }
-        // Frames and pictures of the old run would otherwise mix with the new ones.
-        for folder in ["frames", "renders", "plots"] {
-            let old = out.join(folder);
-            if old.exists() {
-                std::fs::remove_dir_all(&old).map_err(|e| SceneError::io(&old, e))?;
-            }
+    let mut pictures: Vec<image::RgbImage> = Vec::new();
+    if let Some(checkpoint) = resume {
+        sim.restore(&checkpoint.sim)?;
+        record = checkpoint.record;
+        for path in &record.pictures {
+            let full = options.out_dir.join(path);
+            let picture = image::open(&full)
+                .map_err(|e| SceneError::io(&full, e))?
+                .to_rgb8();
+            pictures.push(picture);
         }
     }
-    std::fs::create_dir_all(out).map_err(|e| SceneError::io(out, e))?;
+
+    let out = &options.out_dir;
+    prepare_output_folder(out, options.force, resuming)?;
     let frames_dir = out.join("frames");
     if scene.output.frames {
         std::fs::create_dir_all(&frames_dir).map_err(|e| SceneError::io(&frames_dir, e))?;
+        output::remove_partials(&frames_dir)?;
         let b = fluid_of(&sim).boundary();
         write_vtu(
             &out.join("walls.vtu"),
@@ -342,29 +390,27 @@ fn run_in_pool(
 
     let fluid_particles = fluid_of(&sim).state().len();
     log::info!(
-        "{}: {} fluid, {} body, {} wall particles, {} s; output in {}",
+        "{}: {} fluid, {} body, {} wall particles, {} s; output in {}{}",
         scene.name,
         fluid_particles,
         sim.body().map_or(0, |b| b.state().len()),
         fluid_of(&sim).boundary().len(),
         scene.duration,
-        out.display()
+        out.display(),
+        if resuming {
+            format!(", resumed at t = {:.4} s", fluid_of(&sim).time())
+        } else {
+            String::new()
+        }
     );
     let fluid_volume = mass / scene.fluid.rest_density;
     let started = Instant::now();
-    let mut metrics = CsvTable::default();
-    let mut frames: Vec<(f64, PathBuf)> = Vec::new();
-    let mut fronts: Vec<[f64; 2]> = Vec::new();
-    let mut body_frames: Vec<(f64, PathBuf)> = Vec::new();
-    let (mut max_penetrated, mut max_stretch) = (0usize, 1.0f32);
-    let (mut min_l_dens, mut max_l_dens) = (1.0f32, 1.0f32);
-    let mut max_outside = 0usize;
-    let mut body_track: Vec<(f64, glam::DVec3)> = Vec::new();
     let render_settings = scene.output.render.as_ref().filter(|r| r.pictures > 0);
     if let Some(r) = render_settings {
         r.validate()?;
-        std::fs::create_dir_all(out.join("renders"))
-            .map_err(|e| SceneError::io(out.join("renders"), e))?;
+        let dir = out.join("renders");
+        std::fs::create_dir_all(&dir).map_err(|e| SceneError::io(&dir, e))?;
+        output::remove_partials(&dir)?;
     }
     let total_frames = (scene.duration * scene.output.fps).floor() as u64 + 1;
     // Spread the pictures from the first frame to the last.
@@ -372,21 +418,25 @@ fn run_in_pool(
         let gaps = u64::from(r.pictures.saturating_sub(1)).max(1);
         total_frames.saturating_sub(1).div_ceil(gaps).max(1)
     });
-    let mut pictures: Vec<image::RgbImage> = Vec::new();
-    let mut frame_index = 0u64;
-    let mut last_dt = 0.0f32;
     let frame_interval = 1.0 / scene.output.fps;
-    let mut next_frame = 0.0f64;
+    // A speed no particle of a sound run reaches: the weakly compressible fluid assumes flow
+    // far below its sound speed, and a body faster than the fluid's sound speed has left it.
+    let speed_limit = scene.fluid.sound_speed;
+    let mut last_good = sim.snapshot();
+    let mut just_resumed = resuming;
+    let elapsed = |record: &RunRecord| record.wall_time_s + started.elapsed().as_secs_f64();
     loop {
         let time = fluid_of(&sim).time();
-        if time + 1e-12 >= next_frame || time >= scene.duration {
+        // A resumed run re-enters the loop where its checkpoint was taken: after that
+        // iteration's output.
+        if !just_resumed && (time + 1e-12 >= record.next_frame || time >= scene.duration) {
             let diag = fluid_of(&sim).diagnostics();
             let outside = geometry.outside_count(fluid_of(&sim).state().positions());
-            max_outside = max_outside.max(outside);
+            record.max_outside = record.max_outside.max(outside);
             let mut row = vec![
                 ("time_s", time),
                 ("steps", fluid_of(&sim).steps() as f64),
-                ("dt_s", f64::from(last_dt)),
+                ("dt_s", f64::from(record.last_dt)),
                 ("kinetic_energy_j", diag.kinetic_energy),
                 ("momentum_x", diag.momentum.x),
                 ("momentum_y", diag.momentum.y),
@@ -399,7 +449,7 @@ fn run_in_pool(
             match scene.kind {
                 SceneKind::DamBreak => {
                     let front = geometry.front(time, fluid_of(&sim).state().positions(), g);
-                    fronts.push(front);
+                    record.fronts.push(front);
                     row.push(("front_t", front[0]));
                     row.push(("front_z", front[1]));
                 }
@@ -421,13 +471,13 @@ fn run_in_pool(
                 let fluid_positions = fluid_of(&sim).state().positions();
                 let penetrated = penetrated_count(
                     &layout,
-                    crossings.as_ref(),
+                    record.crossings.as_ref(),
                     fluid_positions,
                     positions,
                     body_spacing,
                 );
                 let centroid = body_metrics::centroid(positions);
-                body_track.push((time, centroid));
+                record.body_track.push((time, centroid));
                 row.push(("body_centroid_y_m", centroid.y));
                 if let BodyLayout::Box { .. } = layout {
                     let surface = body_metrics::free_surface_height(
@@ -442,79 +492,50 @@ fn run_in_pool(
                     });
                     row.push(("submerged_fraction", fraction));
                 }
-                max_penetrated = max_penetrated.max(penetrated);
+                record.max_penetrated = record.max_penetrated.max(penetrated);
                 let stretch = body.springs().max_stretch(positions).unwrap_or(1.0);
-                max_stretch = max_stretch.max(stretch);
+                record.max_stretch = record.max_stretch.max(stretch);
                 let l = sim.length_ratio_densities();
                 let (lo, hi) = l.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |a, &v| {
                     (a.0.min(v), a.1.max(v))
                 });
                 if !l.is_empty() {
-                    min_l_dens = min_l_dens.min(lo);
-                    max_l_dens = max_l_dens.max(hi);
+                    record.min_l_dens = record.min_l_dens.min(lo);
+                    record.max_l_dens = record.max_l_dens.max(hi);
                 }
                 row.push(("penetrated_fluid_particles", penetrated as f64));
                 row.push(("max_body_stretch", f64::from(stretch)));
                 row.push(("min_length_ratio_density", f64::from(lo)));
             }
-            metrics.push(&row);
+            record.metrics.push(&row);
             if scene.output.frames {
-                let name = PathBuf::from(format!("frames/frame_{:05}.vtu", frames.len()));
-                let s = fluid_of(&sim).state();
-                let data = FrameData {
-                    positions: s.positions(),
-                    velocities: Some(s.velocities()),
-                    densities: Some(s.densities()),
-                    pressures: Some(s.pressures()),
-                    ids: Some(s.ids()),
-                    kind: ParticleKind::Fluid,
-                    extras: &[],
-                };
-                write_vtu(&out.join(&name), &data)?;
-                if scene.output.ply {
-                    write_ply(&out.join(name.with_extension("ply")), &data)?;
-                }
+                let name = PathBuf::from(format!("frames/frame_{:05}.vtu", record.frames.len()));
+                write_fluid_frame(&sim, &out.join(&name), scene.output.ply, true)?;
                 log::debug!("t = {time:.4} s: wrote {}", name.display());
-                frames.push((time, name));
-                if let Some(body) = sim.body() {
-                    let name = PathBuf::from(format!("frames/body_{:05}.vtu", body_frames.len()));
-                    let st = body.state();
-                    let stretch = particle_stretch(body.springs(), st.positions());
-                    let fluid = fluid_of(&sim);
-                    let data = FrameData {
-                        positions: st.positions(),
-                        velocities: Some(st.velocities()),
-                        // Empty before the first step.
-                        densities: Some(fluid.partner_densities()).filter(|d| d.len() == st.len()),
-                        pressures: Some(fluid.partner_pressures()).filter(|p| p.len() == st.len()),
-                        ids: Some(st.ids()),
-                        kind: ParticleKind::Body,
-                        extras: &[
-                            ("length_ratio_density", sim.length_ratio_densities()),
-                            ("stretch", &stretch),
-                        ],
-                    };
-                    write_vtu(&out.join(&name), &data)?;
-                    if scene.output.ply {
-                        write_ply(&out.join(name.with_extension("ply")), &data)?;
-                    }
-                    body_frames.push((time, name));
+                record.frames.push((time, name));
+                if sim.body().is_some() {
+                    let name =
+                        PathBuf::from(format!("frames/body_{:05}.vtu", record.body_frames.len()));
+                    write_body_frame(&sim, &out.join(&name), scene.output.ply, true)?;
+                    record.body_frames.push((time, name));
                 }
             }
             if let Some(r) = render_settings {
                 let last = time >= scene.duration;
-                if (frame_index % render_stride == 0 || last)
+                if (record.frame_index % render_stride == 0 || last)
                     && pictures.len() < r.pictures as usize
                 {
                     let picture = picture(r, &sim, d, body_spacing);
-                    let path = out.join(format!("renders/render_{frame_index:05}.png"));
-                    render::save(&picture, &path)?;
+                    let name =
+                        PathBuf::from(format!("renders/render_{:05}.png", record.frame_index));
+                    render::save(&picture, &out.join(&name))?;
                     pictures.push(picture);
+                    record.pictures.push(name);
                 }
             }
-            frame_index += 1;
-            next_frame += frame_interval;
-            let wall = started.elapsed().as_secs_f64();
+            record.frame_index += 1;
+            record.next_frame += frame_interval;
+            let wall = elapsed(&record);
             progress(&Progress {
                 time,
                 duration: scene.duration,
@@ -524,11 +545,21 @@ fn run_in_pool(
                     / wall.max(1e-9),
             });
         }
+        if let Some(every) = options.checkpoint_every {
+            if !just_resumed && time >= record.next_checkpoint && time < scene.duration {
+                while record.next_checkpoint <= time {
+                    record.next_checkpoint += every;
+                }
+                let path = write_checkpoint(scene, options, &sim, &record, elapsed(&record))?;
+                log::debug!("t = {time:.4} s: wrote {}", path.display());
+            }
+        }
+        just_resumed = false;
         if time >= scene.duration {
             break;
         }
-        if settling && time >= scene.settle_time {
-            settling = false;
+        if record.settling && time >= scene.settle_time {
+            record.settling = false;
             fluid_mut(&mut sim).set_velocity_damping(0.0)?;
         }
         if let (Some(pulse), Some(body)) = (pulse.as_ref(), sim.body_mut()) {
@@ -538,20 +569,32 @@ fn run_in_pool(
                 body.springs_mut().rest_lengths_mut(),
             );
         }
-        last_dt = sim.step()?;
-        if let (Some(c), Some(body)) = (crossings.as_mut(), sim.body()) {
+        sim.snapshot_into(&mut last_good);
+        let failure = match sim.step() {
+            Ok(dt) => {
+                record.last_dt = dt;
+                too_fast(&sim, speed_limit)
+            }
+            Err(e) => Some(Failure::from_error(e)?),
+        };
+        if let Some(failure) = failure {
+            sim.restore(&last_good)?;
+            let wall = elapsed(&record);
+            return Err(blow_up(scene, options, &sim, &record, failure, wall));
+        }
+        if let (Some(c), Some(body)) = (record.crossings.as_mut(), sim.body()) {
             let s = fluid_of(&sim).state();
             c.update(s.positions(), s.ids(), body.state().positions());
         }
-        if scene.kind == SceneKind::Hydrostatic && !settling {
+        if scene.kind == SceneKind::Hydrostatic && !record.settling {
             // Time mean over every step after settling, weighted by the step.
             let p = geometry.bottom_pressure(fluid_of(&sim).state(), rest_density, g, 0.0);
-            settled_bottom_pressure.0 += p * f64::from(last_dt);
-            settled_bottom_pressure.1 += 1;
-            settled_time += f64::from(last_dt);
+            record.settled_bottom_pressure.0 += p * f64::from(record.last_dt);
+            record.settled_bottom_pressure.1 += 1;
+            record.settled_time += f64::from(record.last_dt);
         }
     }
-    let wall_time_s = started.elapsed().as_secs_f64();
+    let wall_time_s = elapsed(&record);
 
     let diag = fluid_of(&sim).diagnostics();
     let mut extra = BTreeMap::new();
@@ -564,14 +607,17 @@ fn run_in_pool(
         "outside_tank_particles".into(),
         json!(geometry.outside_count(fluid_of(&sim).state().positions())),
     );
-    extra.insert("max_outside_tank_particles".into(), json!(max_outside));
+    extra.insert(
+        "max_outside_tank_particles".into(),
+        json!(record.max_outside),
+    );
     if let Some(body) = sim.body() {
         let positions = body.state().positions();
         extra.insert(
             "penetrated_fluid_particles".into(),
             json!(penetrated_count(
                 &layout,
-                crossings.as_ref(),
+                record.crossings.as_ref(),
                 fluid_of(&sim).state().positions(),
                 positions,
                 body_spacing
@@ -579,11 +625,11 @@ fn run_in_pool(
         );
         extra.insert(
             "max_penetrated_fluid_particles".into(),
-            json!(max_penetrated),
+            json!(record.max_penetrated),
         );
-        extra.insert("max_body_stretch".into(), json!(max_stretch));
-        extra.insert("min_length_ratio_density".into(), json!(min_l_dens));
-        extra.insert("max_length_ratio_density".into(), json!(max_l_dens));
+        extra.insert("max_body_stretch".into(), json!(record.max_stretch));
+        extra.insert("min_length_ratio_density".into(), json!(record.min_l_dens));
+        extra.insert("max_length_ratio_density".into(), json!(record.max_l_dens));
         extra.insert(
             "length_ratio_threshold".into(),
             json!(scene.coupling.length_ratio_threshold),
@@ -604,7 +650,8 @@ fn run_in_pool(
                 let fraction =
                     surface.map(|s| body_metrics::submerged_fraction(positions, s, body_spacing));
                 let lowest = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-                let heights: Vec<(f64, f64)> = body_track.iter().map(|(t, c)| (*t, c.y)).collect();
+                let heights: Vec<(f64, f64)> =
+                    record.body_track.iter().map(|(t, c)| (*t, c.y)).collect();
                 extra.insert("submerged_fraction".into(), json!(fraction));
                 extra.insert("free_surface_height_m".into(), json!(surface));
                 extra.insert(
@@ -620,7 +667,7 @@ fn run_in_pool(
                 );
                 extra.insert(
                     "body_centroid_y_m".into(),
-                    json!(body_track.last().map(|(_, c)| c.y)),
+                    json!(record.body_track.last().map(|(_, c)| c.y)),
                 );
             }
         }
@@ -631,7 +678,8 @@ fn run_in_pool(
                 let pulses = pulse.completed((time - t0).max(0.0));
                 // Centroid height at the start of each pulse (the nearest output frame).
                 let at = |t: f64| {
-                    body_track
+                    record
+                        .body_track
                         .iter()
                         .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
                         .map_or(0.0, |(_, c)| c.y)
@@ -655,10 +703,10 @@ fn run_in_pool(
             }
         }
         SceneKind::DamBreak => {
-            let (all, n_all) = front_rms_error(&fronts, None);
-            let (ko, n_ko) = front_rms_error(&fronts, Some("KO"));
-            let (mm, n_mm) = front_rms_error(&fronts, Some("MM"));
-            extra.insert("front_positions".into(), json!(fronts));
+            let (all, n_all) = front_rms_error(&record.fronts, None);
+            let (ko, n_ko) = front_rms_error(&record.fronts, Some("KO"));
+            let (mm, n_mm) = front_rms_error(&record.fronts, Some("MM"));
+            extra.insert("front_positions".into(), json!(record.fronts));
             extra.insert("front_rms_error".into(), json!(all));
             extra.insert("front_rms_error_ko".into(), json!(ko));
             extra.insert("front_rms_error_mm".into(), json!(mm));
@@ -669,8 +717,8 @@ fn run_in_pool(
             // Time mean over the steps after the settling phase (the final snapshot too).
             let final_pressure =
                 geometry.bottom_pressure(fluid_of(&sim).state(), rest_density, g, 0.0);
-            let measured = if settled_bottom_pressure.1 > 0 && settled_time > 0.0 {
-                settled_bottom_pressure.0 / settled_time
+            let measured = if record.settled_bottom_pressure.1 > 0 && record.settled_time > 0.0 {
+                record.settled_bottom_pressure.0 / record.settled_time
             } else {
                 final_pressure
             };
@@ -700,16 +748,290 @@ fn run_in_pool(
     if let Some(sheet) = render::contact_sheet(&pictures, 3) {
         render::save(&sheet, &out.join("contact_sheet.png"))?;
     }
-    metrics.write(&out.join("metrics.csv"))?;
+    record.metrics.write(&out.join("metrics.csv"))?;
     crate::plots::write_plots(out)?;
     if scene.output.frames {
-        write_pvd(&out.join("frames.pvd"), &frames)?;
-        if !body_frames.is_empty() {
-            write_pvd(&out.join("body.pvd"), &body_frames)?;
+        write_pvd(&out.join("frames.pvd"), &record.frames)?;
+        if !record.body_frames.is_empty() {
+            write_pvd(&out.join("body.pvd"), &record.body_frames)?;
         }
     }
     write_json(&out.join("summary.json"), &summary)?;
+    // A finished run needs no checkpoint; `resume` refuses a finished run anyway.
+    let stale = out.join(checkpoint::FILE);
+    if stale.exists() {
+        std::fs::remove_file(&stale).map_err(|e| SceneError::io(&stale, e))?;
+    }
     Ok(summary)
+}
+
+/// Everything the runner accumulates over a run besides the simulation itself: metrics rows,
+/// frame lists, extremes, counters. Part of a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct RunRecord {
+    metrics: CsvTable,
+    frames: Vec<(f64, PathBuf)>,
+    body_frames: Vec<(f64, PathBuf)>,
+    fronts: Vec<[f64; 2]>,
+    max_penetrated: usize,
+    max_stretch: f32,
+    min_l_dens: f32,
+    max_l_dens: f32,
+    max_outside: usize,
+    body_track: Vec<(f64, glam::DVec3)>,
+    /// Pictures written so far, relative to the output folder.
+    pictures: Vec<PathBuf>,
+    frame_index: u64,
+    last_dt: f32,
+    next_frame: f64,
+    settling: bool,
+    /// Σ p dt and the steps it spans, after the settling phase (hydrostatic).
+    settled_bottom_pressure: (f64, usize),
+    settled_time: f64,
+    crossings: Option<BellCrossings>,
+    /// Wall-clock seconds spent before this process took over (resumed runs).
+    wall_time_s: f64,
+    next_checkpoint: f64,
+}
+
+impl Default for RunRecord {
+    fn default() -> Self {
+        Self {
+            metrics: CsvTable::default(),
+            frames: Vec::new(),
+            body_frames: Vec::new(),
+            fronts: Vec::new(),
+            max_penetrated: 0,
+            max_stretch: 1.0,
+            min_l_dens: 1.0,
+            max_l_dens: 1.0,
+            max_outside: 0,
+            body_track: Vec::new(),
+            pictures: Vec::new(),
+            frame_index: 0,
+            last_dt: 0.0,
+            next_frame: 0.0,
+            settling: false,
+            settled_bottom_pressure: (0.0, 0),
+            settled_time: 0.0,
+            crossings: None,
+            wall_time_s: 0.0,
+            next_checkpoint: f64::INFINITY,
+        }
+    }
+}
+
+/// Makes `out` ready for a run: refuses a finished run (`summary.json`) or an interrupted one
+/// (`checkpoint.bin`) unless `force`, in which case their frames, pictures, plots and
+/// checkpoint go; a resumed run keeps everything but temporary files.
+fn prepare_output_folder(out: &Path, force: bool, resuming: bool) -> Result<(), SceneError> {
+    if !resuming {
+        let finished = out.join("summary.json").exists();
+        let interrupted = out.join(checkpoint::FILE).exists();
+        if (finished || interrupted) && !force {
+            return Err(if finished {
+                SceneError::OutputExists(out.to_path_buf())
+            } else {
+                SceneError::InterruptedRunExists(out.to_path_buf())
+            });
+        }
+        if finished || interrupted {
+            // Frames and pictures of the old run would otherwise mix with the new ones.
+            for folder in ["frames", "renders", "plots"] {
+                let old = out.join(folder);
+                if old.exists() {
+                    std::fs::remove_dir_all(&old).map_err(|e| SceneError::io(&old, e))?;
+                }
+            }
+            for file in [checkpoint::FILE, "summary.json"] {
+                let old = out.join(file);
+                if old.exists() {
+                    std::fs::remove_file(&old).map_err(|e| SceneError::io(&old, e))?;
+                }
+            }
+        }
+    }
+    std::fs::create_dir_all(out).map_err(|e| SceneError::io(out, e))?;
+    output::remove_partials(out)
+}
+
+/// Writes the fluid's particles as `.vtu` (and `.ply` with `ply`); `fields` adds density
+/// and pressure (left out for a state whose last step failed).
+fn write_fluid_frame(
+    sim: &CoupledSimulation,
+    path: &Path,
+    ply: bool,
+    fields: bool,
+) -> Result<(), SceneError> {
+    let s = fluid_of(sim).state();
+    let data = FrameData {
+        positions: s.positions(),
+        velocities: Some(s.velocities()),
+        densities: Some(s.densities()).filter(|_| fields),
+        pressures: Some(s.pressures()).filter(|_| fields),
+        ids: Some(s.ids()),
+        kind: ParticleKind::Fluid,
+        extras: &[],
+    };
+    write_vtu(path, &data)?;
+    if ply {
+        write_ply(&path.with_extension("ply"), &data)?;
+    }
+    Ok(())
+}
+
+/// Writes the body's particles with `length_ratio_density` and `stretch`; `fields` adds the
+/// fluid's density and pressure at them.
+fn write_body_frame(
+    sim: &CoupledSimulation,
+    path: &Path,
+    ply: bool,
+    fields: bool,
+) -> Result<(), SceneError> {
+    let Some(body) = sim.body() else {
+        return Ok(());
+    };
+    let st = body.state();
+    let stretch = particle_stretch(body.springs(), st.positions());
+    let fluid = fluid_of(sim);
+    let data = FrameData {
+        positions: st.positions(),
+        velocities: Some(st.velocities()),
+        // Empty before the first step.
+        densities: Some(fluid.partner_densities()).filter(|d| fields && d.len() == st.len()),
+        pressures: Some(fluid.partner_pressures()).filter(|p| fields && p.len() == st.len()),
+        ids: Some(st.ids()),
+        kind: ParticleKind::Body,
+        extras: &[
+            ("length_ratio_density", sim.length_ratio_densities()),
+            ("stretch", &stretch),
+        ],
+    };
+    write_vtu(path, &data)?;
+    if ply {
+        write_ply(&path.with_extension("ply"), &data)?;
+    }
+    Ok(())
+}
+
+fn write_checkpoint(
+    scene: &Scene,
+    options: &RunOptions,
+    sim: &CoupledSimulation,
+    record: &RunRecord,
+    wall_time_s: f64,
+) -> Result<PathBuf, SceneError> {
+    let mut record = record.clone();
+    record.wall_time_s = wall_time_s;
+    checkpoint::write(
+        &options.out_dir,
+        &Checkpoint {
+            scene_toml: scene.to_toml()?,
+            threads: rayon::current_num_threads(),
+            checkpoint_every: options.checkpoint_every,
+            sim: sim.snapshot(),
+            record,
+        },
+    )
+}
+
+/// What went wrong in a step that blew up.
+#[derive(Debug, Clone)]
+struct Failure {
+    kind: &'static str,
+    id: u32,
+    what: String,
+}
+
+impl Failure {
+    /// The failure a solver reported, or the error itself if it is not a blow-up.
+    fn from_error(e: springsph_coupling::CouplingError) -> Result<Self, SceneError> {
+        use springsph_coupling::CouplingError as C;
+        match e {
+            C::Fluid(springsph_fluid::FluidError::Diverged { quantity, id, .. }) => Ok(Self {
+                kind: "fluid",
+                id,
+                what: format!("a non-finite {quantity}"),
+            }),
+            C::Body(springsph_softbody::BodyError::Diverged { quantity, id, .. }) => Ok(Self {
+                kind: "body",
+                id,
+                what: format!("a non-finite {quantity}"),
+            }),
+            other => Err(other.into()),
+        }
+    }
+}
+
+/// The fastest particle, if it is above `limit` (m/s).
+fn too_fast(sim: &CoupledSimulation, limit: f32) -> Option<Failure> {
+    let fastest = |velocities: &[Vec3], ids: &[u32]| {
+        velocities
+            .iter()
+            .zip(ids)
+            .map(|(v, &id)| (v.length(), id))
+            .fold((0.0f32, 0u32), |a, b| if b.0 > a.0 { b } else { a })
+    };
+    let fluid = fluid_of(sim).state();
+    let mut candidates = vec![("fluid", fastest(fluid.velocities(), fluid.ids()))];
+    if let Some(body) = sim.body() {
+        let st = body.state();
+        candidates.push(("body", fastest(st.velocities(), st.ids())));
+    }
+    candidates
+        .into_iter()
+        .find(|(_, (speed, _))| *speed > limit)
+        .map(|(kind, (speed, id))| Failure {
+            kind,
+            id,
+            what: format!(
+                "a speed of {speed:.3e} m/s, above the limit of {limit} m/s (the fluid's sound speed)"
+            ),
+        })
+}
+
+/// Writes the last good state (frames and a checkpoint, and the metrics so far) and
+/// returns the error that reports the blow-up.
+fn blow_up(
+    scene: &Scene,
+    options: &RunOptions,
+    sim: &CoupledSimulation,
+    record: &RunRecord,
+    failure: Failure,
+    wall_time_s: f64,
+) -> SceneError {
+    let out = &options.out_dir;
+    let written = (|| -> Result<(PathBuf, PathBuf), SceneError> {
+        let frames = out.join("frames");
+        std::fs::create_dir_all(&frames).map_err(|e| SceneError::io(&frames, e))?;
+        let frame = frames.join("last_good.vtu");
+        write_fluid_frame(sim, &frame, scene.output.ply, false)?;
+        write_body_frame(
+            sim,
+            &frames.join("body_last_good.vtu"),
+            scene.output.ply,
+            false,
+        )?;
+        record.metrics.write(&out.join("metrics.csv"))?;
+        let checkpoint = write_checkpoint(scene, options, sim, record, wall_time_s)?;
+        Ok((frame, checkpoint))
+    })();
+    let saved = match written {
+        Ok((frame, checkpoint)) => format!(
+            "the last good state is in {} and {}",
+            frame.display(),
+            checkpoint.display()
+        ),
+        Err(e) => format!("writing the last good state failed too: {e}"),
+    };
+    SceneError::BlowUp {
+        step: fluid_of(sim).steps() + 1,
+        time: fluid_of(sim).time(),
+        kind: failure.kind,
+        id: failure.id,
+        what: failure.what,
+        saved,
+    }
 }
 
 /// A picture of the fluid and the body now.
@@ -883,5 +1205,5 @@ fn penetrated_count(
 
 fn write_json(path: &Path, summary: &Summary) -> Result<(), SceneError> {
     let text = serde_json::to_string_pretty(summary).map_err(|e| SceneError::io(path, e))?;
-    std::fs::write(path, text + "\n").map_err(|e| SceneError::io(path, e))
+    crate::output::write_bytes(path, (text + "\n").as_bytes())
 }
