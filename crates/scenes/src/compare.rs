@@ -146,6 +146,8 @@ pub fn compare(
         for o in &v.overrides {
             scene = scene.with_override(o)?;
         }
+        // Refuse a bad variant before the first one runs.
+        scene.validate()?;
         scenes.push(scene);
     }
     // Check every folder first so that no run is wasted on a refusal at the second variant.

@@ -91,6 +91,7 @@ pub mod plots;
 pub mod render;
 mod runner;
 mod scene;
+pub mod validate;
 pub mod validation;
 
 pub use compare::{compare, expand_variants, Comparison, Variant};
@@ -128,6 +129,16 @@ pub enum SceneError {
     /// A value of the wrong type or out of range.
     #[error("invalid scene: {0}")]
     Invalid(String),
+    /// A scene value that breaks its rule ([`Scene::validate`]).
+    #[error("invalid value for `{key}` = {value}: {rule}")]
+    InvalidValue {
+        /// The scene key, e.g. `fluid.particle_spacing`.
+        key: String,
+        /// The value given.
+        value: String,
+        /// The rule it breaks.
+        rule: String,
+    },
     /// From the fluid solver.
     #[error(transparent)]
     Fluid(#[from] springsph_fluid::FluidError),

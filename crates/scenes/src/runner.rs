@@ -208,18 +208,7 @@ fn run_in_pool(
     progress: &mut (dyn FnMut(&Progress) + Send),
     resume: Option<Checkpoint>,
 ) -> Result<Summary, SceneError> {
-    if !(scene.duration.is_finite() && scene.duration > 0.0) {
-        return Err(SceneError::Invalid(format!(
-            "duration must be > 0 s, got {}",
-            scene.duration
-        )));
-    }
-    if !(scene.output.fps.is_finite() && scene.output.fps > 0.0) {
-        return Err(SceneError::Invalid(format!(
-            "output.fps must be > 0, got {}",
-            scene.output.fps
-        )));
-    }
+    scene.validate()?;
     let params = scene.fluid.clone();
     params.validate()?;
     let d = params.particle_spacing;
@@ -337,12 +326,6 @@ fn run_in_pool(
         ..CouplingParams::default()
     };
     let mut sim = CoupledSimulation::new(Some(solver), body, coupling)?;
-    if !(scene.settle_time.is_finite() && scene.settle_time >= 0.0) {
-        return Err(SceneError::Invalid(format!(
-            "settle_time must be >= 0 s, got {}",
-            scene.settle_time
-        )));
-    }
     fluid_mut(&mut sim).set_velocity_damping(scene.settle_damping)?;
     let resuming = resume.is_some();
     let mut record = RunRecord {
@@ -1139,13 +1122,22 @@ fn build_body(settings: &BodySettings) -> Result<BuiltBody, SceneError> {
     };
     let mass = shapes::particle_mass(settings.specific_gravity, l0)?;
     let mut state = BodyState::new(points, mass)?;
-    if settings.fixed == FixedParticles::SheetRim {
-        if rim.is_empty() {
-            return Err(SceneError::Invalid(
-                "body.fixed = \"sheet-rim\" needs a sheet or a bell".into(),
-            ));
+    match settings.fixed {
+        FixedParticles::None => {}
+        FixedParticles::SheetRim => {
+            if rim.is_empty() {
+                return Err(SceneError::InvalidValue {
+                    key: "body.fixed".into(),
+                    value: "\"sheet-rim\"".into(),
+                    rule: "needs a sheet or a bell (body.shape)".into(),
+                });
+            }
+            state.fix(&rim)?;
         }
-        state.fix(&rim)?;
+        FixedParticles::All => {
+            let all: Vec<usize> = (0..state.len()).collect();
+            state.fix(&all)?;
+        }
     }
     let springs = Springs::by_radius(
         state.positions(),

@@ -79,6 +79,8 @@ pub enum FixedParticles {
     None,
     /// A sheet's outer rim (all four edges, every layer).
     SheetRim,
+    /// Every particle: the body is a fixed obstacle the fluid flows round.
+    All,
 }
 
 /// Which integrator the body uses.

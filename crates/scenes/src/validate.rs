@@ -1,0 +1,377 @@
+//! Checks a scene before anything is built: every rule names the scene key it is about, so a
+//! user sees `fluid.particle_spacing = -1: must be finite and > 0`, not a solver's internal
+//! name. The solvers check their inputs again (typed errors, never a panic); this layer makes
+//! the message point at the file.
+
+use crate::{BodyShape, Scene, SceneError};
+use springsph_fluid::{FluidError, TimeStepPolicy};
+
+/// Most particles (fluid, walls and body together) a scene may ask for: about 6 GB of state
+/// and neighbour lists, a quarter of this project's 24 GB machines.
+pub const MAX_PARTICLES: u64 = 20_000_000;
+
+fn invalid(key: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
+    SceneError::InvalidValue {
+        key: key.to_string(),
+        value: value.to_string(),
+        rule: rule.to_string(),
+    }
+}
+
+fn positive(key: &str, value: f64) -> Result<(), SceneError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(key, value, "must be finite and > 0"))
+    }
+}
+
+fn non_negative(key: &str, value: f64) -> Result<(), SceneError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(key, value, "must be finite and >= 0"))
+    }
+}
+
+fn finite3(key: &str, v: [f32; 3]) -> Result<(), SceneError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(invalid(key, format!("{v:?}"), "must be finite"))
+    }
+}
+
+/// A box `[min, max]` with `min < max` on every axis.
+fn ordered_box(key: &str, min: [f32; 3], max: [f32; 3]) -> Result<(), SceneError> {
+    finite3(&format!("{key}.min"), min)?;
+    finite3(&format!("{key}.max"), max)?;
+    if (0..3).all(|k| min[k] < max[k]) {
+        Ok(())
+    } else {
+        Err(invalid(
+            &format!("{key}.max"),
+            format!("{max:?}"),
+            &format!("must exceed {key}.min = {min:?} on every axis"),
+        ))
+    }
+}
+
+/// `[lo, hi]` lies inside `[min, max]`.
+fn inside(lo: [f32; 3], hi: [f32; 3], min: [f32; 3], max: [f32; 3]) -> bool {
+    (0..3).all(|k| lo[k] >= min[k] && hi[k] <= max[k])
+}
+
+/// The fluid parameters' own check, with its names turned into scene keys.
+fn fluid_key(e: FluidError, scene: &Scene) -> SceneError {
+    match e {
+        FluidError::InvalidParameter { name, value, rule } => {
+            let key = match (name, scene.fluid.time_step) {
+                ("time_step.dt", _) => "fluid.time_step.fixed.dt".to_string(),
+                (n, TimeStepPolicy::Adaptive { .. }) if n.starts_with("time_step.") => {
+                    format!("fluid.time_step.adaptive.{}", &n["time_step.".len()..])
+                }
+                (n, _) => format!("fluid.{n}"),
+            };
+            invalid(&key, value, rule)
+        }
+        other => other.into(),
+    }
+}
+
+impl Scene {
+    /// Checks every value against its rule (positive spacings, masses, densities and times;
+    /// support radius at least the spacing; water and body inside the tank; at most
+    /// [`MAX_PARTICLES`] particles; …). The error names the key, the value and the rule.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        positive("duration", self.duration)?;
+        non_negative("settle_time", self.settle_time)?;
+        non_negative("settle_damping", f64::from(self.settle_damping))?;
+        positive("output.fps", self.output.fps)?;
+        if let Some(r) = &self.output.render {
+            r.validate()?;
+        }
+        self.fluid.validate().map_err(|e| fluid_key(e, self))?;
+        let d = self.fluid.particle_spacing;
+
+        let tank = &self.tank;
+        ordered_box("tank", tank.min, tank.max)?;
+        if tank.wall_layers == 0 {
+            return Err(invalid(
+                "tank.wall_layers",
+                0,
+                "must be at least 1 (the walls hold the water)",
+            ));
+        }
+        non_negative("tank.floor_friction", f64::from(tank.floor_friction))?;
+        non_negative("tank.side_friction", f64::from(tank.side_friction))?;
+        let water = &self.water;
+        ordered_box("water", water.min, water.max)?;
+        if !inside(water.min, water.max, tank.min, tank.max) {
+            return Err(invalid(
+                "water",
+                format!("{:?}..{:?}", water.min, water.max),
+                &format!("must lie inside the tank {:?}..{:?}", tank.min, tank.max),
+            ));
+        }
+        let extent = |lo: [f32; 3], hi: [f32; 3], k: usize| f64::from(hi[k] - lo[k]);
+        let d64 = f64::from(d);
+        let water_count: f64 = (0..3)
+            .map(|k| (extent(water.min, water.max, k) / d64).floor())
+            .product();
+        if water_count < 1.0 {
+            return Err(invalid(
+                "water",
+                format!("{:?}..{:?}", water.min, water.max),
+                "holds no fluid particle at fluid.particle_spacing: make it at least one spacing on every axis",
+            ));
+        }
+        let [a, b, c] = [0, 1, 2].map(|k| extent(tank.min, tank.max, k));
+        let wall_count = 2.0 * (a * b + b * c + c * a) * f64::from(tank.wall_layers) / (d64 * d64);
+        let mut total = water_count + wall_count;
+
+        if let Some(body) = &self.body {
+            let l0 = body.spacing;
+            positive("body.spacing", f64::from(l0))?;
+            positive("body.specific_gravity", f64::from(body.specific_gravity))?;
+            non_negative("body.stiffness", f64::from(body.stiffness))?;
+            non_negative("body.damping", f64::from(body.damping))?;
+            positive("body.connection_radius", f64::from(body.connection_radius))?;
+            // A multiple of the spacing: below 1 no spring joins neighbours, and the springs
+            // per particle grow with its cube.
+            if !(1.0..=8.0).contains(&body.connection_radius) {
+                return Err(invalid(
+                    "body.connection_radius",
+                    body.connection_radius,
+                    "must be in [1, 8] (a multiple of body.spacing)",
+                ));
+            }
+            let (lo, hi, count) = match &body.shape {
+                BodyShape::Sheet {
+                    min,
+                    nx,
+                    nz,
+                    layers,
+                } => {
+                    finite3("body.shape.sheet.min", *min)?;
+                    if *nx < 2 || *nz < 2 || *layers < 1 {
+                        return Err(invalid(
+                            "body.shape.sheet",
+                            format!("nx = {nx}, nz = {nz}, layers = {layers}"),
+                            "needs nx, nz >= 2 and layers >= 1",
+                        ));
+                    }
+                    let size = |n: usize| (n - 1) as f32 * l0;
+                    let hi = [
+                        min[0] + size(*nx),
+                        min[1] + size(*layers),
+                        min[2] + size(*nz),
+                    ];
+                    let count = (*nx as f64) * (*nz as f64) * (*layers as f64);
+                    (*min, hi, count)
+                }
+                BodyShape::Box { min, counts } => {
+                    finite3("body.shape.box.min", *min)?;
+                    if counts.iter().any(|&n| n < 2) {
+                        return Err(invalid(
+                            "body.shape.box.counts",
+                            format!("{counts:?}"),
+                            "needs at least 2 particles on every axis",
+                        ));
+                    }
+                    let hi = [0, 1, 2].map(|k| min[k] + (counts[k] - 1) as f32 * l0);
+                    let count = counts.iter().map(|&n| n as f64).product();
+                    (*min, hi, count)
+                }
+                BodyShape::Bell { centre, radius } => {
+                    finite3("body.shape.bell.centre", *centre)?;
+                    positive("body.shape.bell.radius", f64::from(*radius))?;
+                    if *radius < 2.0 * l0 {
+                        return Err(invalid(
+                            "body.shape.bell.radius",
+                            radius,
+                            "must be at least 2 × body.spacing",
+                        ));
+                    }
+                    let lo = [centre[0] - radius, centre[1], centre[2] - radius];
+                    let hi = [centre[0] + radius, centre[1] + radius, centre[2] + radius];
+                    let r = f64::from(*radius / l0);
+                    (lo, hi, 2.0 * std::f64::consts::PI * r * r)
+                }
+            };
+            if !inside(lo, hi, tank.min, tank.max) {
+                return Err(invalid(
+                    "body.shape",
+                    format!("{lo:?}..{hi:?}"),
+                    &format!(
+                        "the body must lie inside the tank {:?}..{:?}",
+                        tank.min, tank.max
+                    ),
+                ));
+            }
+            total += count;
+            if let Some(p) = &body.pulse {
+                positive("body.pulse.period", p.period)?;
+                if !(p.contraction.is_finite() && (0.0..1.0).contains(&p.contraction)) {
+                    return Err(invalid(
+                        "body.pulse.contraction",
+                        p.contraction,
+                        "must be in [0, 1): the share of the rest length taken away",
+                    ));
+                }
+                if !(p.contract_fraction.is_finite()
+                    && p.contract_fraction > 0.0
+                    && p.contract_fraction < 1.0)
+                {
+                    return Err(invalid(
+                        "body.pulse.contract_fraction",
+                        p.contract_fraction,
+                        "must be in (0, 1): the share of the period spent contracting",
+                    ));
+                }
+            }
+        }
+        let coupling = &self.coupling;
+        positive(
+            "coupling.min_length_ratio_density",
+            f64::from(coupling.min_length_ratio_density),
+        )?;
+        positive(
+            "coupling.max_length_ratio_density",
+            f64::from(coupling.max_length_ratio_density),
+        )?;
+        if coupling.min_length_ratio_density > coupling.max_length_ratio_density {
+            return Err(invalid(
+                "coupling.min_length_ratio_density",
+                coupling.min_length_ratio_density,
+                "must not exceed coupling.max_length_ratio_density",
+            ));
+        }
+        if total > MAX_PARTICLES as f64 {
+            return Err(invalid(
+                "fluid.particle_spacing",
+                d,
+                &format!(
+                    "the scene would hold about {total:.2e} particles, more than the {MAX_PARTICLES} allowed: use a larger spacing or a smaller tank"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::builtin;
+
+    fn error(name: &str, set: &str) -> String {
+        let scene = builtin(name).unwrap().with_override(set).unwrap();
+        scene.validate().unwrap_err().to_string()
+    }
+
+    #[test]
+    fn every_builtin_scene_is_valid() {
+        for name in crate::builtin_names() {
+            builtin(name).unwrap().validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn bad_values_name_their_key_and_rule() {
+        for (scene, set, key, rule) in [
+            (
+                "membrane",
+                "fluid.particle_spacing=-1",
+                "fluid.particle_spacing",
+                "> 0",
+            ),
+            (
+                "membrane",
+                "fluid.particle_spacing=0",
+                "fluid.particle_spacing",
+                "> 0",
+            ),
+            (
+                "membrane",
+                "fluid.support_radius=0.001",
+                "fluid.support_radius",
+                "particle_spacing",
+            ),
+            (
+                "membrane",
+                "fluid.rest_density=0",
+                "fluid.rest_density",
+                "> 0",
+            ),
+            (
+                "membrane",
+                "fluid.time_step={fixed={dt=0}}",
+                "fluid.time_step.fixed.dt",
+                "> 0",
+            ),
+            (
+                "membrane",
+                "fluid.time_step.adaptive.cfl=-1",
+                "fluid.time_step.adaptive.cfl",
+                "> 0",
+            ),
+            (
+                "membrane",
+                "body.specific_gravity=0",
+                "body.specific_gravity",
+                "> 0",
+            ),
+            ("membrane", "body.spacing=-0.01", "body.spacing", "> 0"),
+            (
+                "membrane",
+                "body.connection_radius=0.9",
+                "body.connection_radius",
+                "[1, 8]",
+            ),
+            ("membrane", "duration=0", "duration", "> 0"),
+            ("membrane", "water.max=[5,5,5]", "water", "inside the tank"),
+            (
+                "membrane",
+                "body.shape={sheet={min=[5,5,5],nx=3,nz=3,layers=1}}",
+                "body.shape",
+                "inside the tank",
+            ),
+            (
+                "membrane",
+                "fluid.particle_spacing=0.0002",
+                "fluid.particle_spacing",
+                "particles",
+            ),
+            (
+                "falling-box",
+                "body.shape.box.counts=[1,4,4]",
+                "body.shape.box.counts",
+                "at least 2",
+            ),
+            (
+                "jellyfish",
+                "body.pulse.contraction=1.5",
+                "body.pulse.contraction",
+                "[0, 1)",
+            ),
+            (
+                "dam-break",
+                "tank.wall_layers=0",
+                "tank.wall_layers",
+                "at least 1",
+            ),
+            (
+                "dam-break",
+                "coupling.min_length_ratio_density=2",
+                "coupling.min_length_ratio_density",
+                "max_length_ratio_density",
+            ),
+        ] {
+            let message = error(scene, set);
+            assert!(
+                message.contains(&format!("`{key}`")) && message.contains(rule),
+                "{scene} --set {set}: {message}"
+            );
+        }
+    }
+}

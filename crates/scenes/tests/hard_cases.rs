@@ -1,0 +1,135 @@
+//! Hard cases: a box dropped from ten times its default height, fluid poured onto a fixed
+//! body's corner, springs a hundred times stiffer with the implicit integrator. None may
+//! produce a non-finite value (the runner stops with `SceneError::BlowUp` if one does), leak
+//! fluid into the body, lose fluid from the tank, or gain energy from nowhere. (The paper's
+//! scenes at twice their default durations and the membrane loaded past its clamp limit are
+//! in `validation.rs`.)
+
+use springsph_scenes::{builtin, run, RunOptions, Scene, Summary};
+use std::path::PathBuf;
+
+fn temp_out(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("springsph-hard-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn with(scene: Scene, overrides: &[&str]) -> Scene {
+    overrides.iter().fold(scene, |s, o| {
+        s.with_override(o).unwrap_or_else(|e| panic!("{o}: {e}"))
+    })
+}
+
+/// Runs `scene`; returns its summary and the largest fluid kinetic energy over its frames.
+fn run_scene(scene: &Scene, name: &str) -> (Summary, f64) {
+    let out = temp_out(name);
+    let summary =
+        run(scene, &RunOptions::new(&out), &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == "kinetic_energy_j")
+        .unwrap();
+    let max_energy = lines
+        .map(|l| l.split(',').nth(k).unwrap().parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    let _ = std::fs::remove_dir_all(&out);
+    (summary, max_energy)
+}
+
+/// Energy the scene can release at most: all its fluid and body mass falling the tank's
+/// height (J).
+fn energy_budget(scene: &Scene, summary: &Summary) -> f64 {
+    let d = f64::from(scene.fluid.particle_spacing);
+    let fluid_mass =
+        summary.fluid_particles as f64 * f64::from(scene.fluid.rest_density) * d * d * d;
+    let body_mass = scene.body.as_ref().map_or(0.0, |b| {
+        let l0 = f64::from(b.spacing);
+        summary.body_particles as f64 * f64::from(b.specific_gravity) * 1000.0 * l0 * l0 * l0
+    });
+    let height = f64::from(scene.tank.max[1] - scene.tank.min[1]);
+    (fluid_mass + body_mass) * 9.81 * height
+}
+
+fn metric(summary: &Summary, key: &str) -> f64 {
+    summary.metrics[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key}: {:?}", summary.metrics.get(key)))
+}
+
+#[test]
+fn a_box_dropped_from_ten_times_its_height_splashes_without_leaking() {
+    // Default: the box's lowest particles 32.5 mm above the water; here 325 mm, in a tank
+    // tall enough (it hits the water at about 2.5 m/s).
+    let scene = with(
+        builtin("falling-box").unwrap(),
+        &[
+            "output.frames=false",
+            "tank.max=[0.2,0.5,0.2]",
+            "body.shape.box.min=[0.0825,0.415,0.0825]",
+            "duration=0.6",
+        ],
+    );
+    let (summary, max_energy) = run_scene(&scene, "drop");
+    assert_eq!(metric(&summary, "max_penetrated_fluid_particles"), 0.0);
+    assert_eq!(metric(&summary, "max_outside_tank_particles"), 0.0);
+    let budget = energy_budget(&scene, &summary);
+    assert!(
+        max_energy < budget,
+        "fluid kinetic energy {max_energy} J, budget {budget} J"
+    );
+    // It reached the water and is floating or sinking in it, not stuck above.
+    assert!(metric(&summary, "body_centroid_y_m") < 0.15);
+}
+
+#[test]
+fn fluid_poured_onto_a_fixed_bodys_corner_flows_round_it() {
+    // A fixed elastic box (every particle held) with a water column above its corner.
+    let scene = with(
+        builtin("falling-box").unwrap(),
+        &[
+            "output.frames=false",
+            "body.fixed=\"all\"",
+            "body.shape.box.min=[0.05,0.03,0.05]",
+            "water.min=[0.06,0.09,0.06]",
+            "water.max=[0.12,0.19,0.12]",
+            "duration=0.5",
+        ],
+    );
+    let (summary, max_energy) = run_scene(&scene, "pour");
+    assert_eq!(metric(&summary, "max_penetrated_fluid_particles"), 0.0);
+    assert_eq!(metric(&summary, "max_outside_tank_particles"), 0.0);
+    let budget = energy_budget(&scene, &summary);
+    assert!(
+        max_energy < budget,
+        "fluid kinetic energy {max_energy} J, budget {budget} J"
+    );
+    // Held fast: the body's springs never stretched.
+    assert!(metric(&summary, "max_body_stretch") < 1.0 + 1e-6);
+}
+
+#[test]
+fn springs_a_hundred_times_stiffer_stay_stable_with_the_implicit_integrator() {
+    let scene = with(
+        builtin("falling-box").unwrap(),
+        &[
+            "output.frames=false",
+            "body.stiffness=1000",
+            "body.integrator=\"implicit\"",
+            "duration=0.5",
+        ],
+    );
+    let (summary, max_energy) = run_scene(&scene, "stiff");
+    assert_eq!(metric(&summary, "max_penetrated_fluid_particles"), 0.0);
+    assert_eq!(metric(&summary, "max_outside_tank_particles"), 0.0);
+    let budget = energy_budget(&scene, &summary);
+    assert!(
+        max_energy < budget,
+        "fluid kinetic energy {max_energy} J, budget {budget} J"
+    );
+    // Stiff: the box hardly deforms on impact.
+    let stretch = metric(&summary, "max_body_stretch");
+    assert!(stretch < 1.05, "max stretch {stretch}");
+}
