@@ -140,6 +140,14 @@ impl FluidParams {
                 rule: "must be at least particle_spacing (2 × is usual)",
             });
         }
+        // Neighbour counts grow as (h/d)³: at 10 d, over 4,000 per particle.
+        if self.support_radius > 10.0 * self.particle_spacing {
+            return Err(FluidError::InvalidParameter {
+                name: "support_radius",
+                value: f64::from(self.support_radius),
+                rule: "must be at most 10 × particle_spacing (2 × is usual)",
+            });
+        }
         check_positive("rest_density", self.rest_density)?;
         check_positive("sound_speed", self.sound_speed)?;
         check_non_negative("viscosity", self.viscosity)?;

@@ -93,6 +93,14 @@ impl Scene {
         }
         self.fluid.validate().map_err(|e| fluid_key(e, self))?;
         let d = self.fluid.particle_spacing;
+        // Each particle has about 4.2 (h/d)³ neighbours: at 5 d, some 520.
+        if self.fluid.support_radius > 5.0 * d {
+            return Err(invalid(
+                "fluid.support_radius",
+                self.fluid.support_radius,
+                "must be at most 5 × fluid.particle_spacing (2 × is usual; neighbour lists grow with its cube)",
+            ));
+        }
 
         let tank = &self.tank;
         ordered_box("tank", tank.min, tank.max)?;
@@ -287,6 +295,18 @@ mod tests {
             ),
             (
                 "membrane",
+                "fluid.support_radius=1e9",
+                "fluid.support_radius",
+                "at most",
+            ),
+            (
+                "membrane",
+                "fluid.support_radius=0.08",
+                "fluid.support_radius",
+                "at most 5",
+            ),
+            (
+                "membrane",
                 "fluid.particle_spacing=0",
                 "fluid.particle_spacing",
                 "> 0",
@@ -338,7 +358,7 @@ mod tests {
             ),
             (
                 "membrane",
-                "fluid.particle_spacing=0.0002",
+                "tank.max=[1000,1000,1000]",
                 "fluid.particle_spacing",
                 "particles",
             ),

@@ -1,9 +1,9 @@
 //! Hard cases: a box dropped from ten times its default height, fluid poured onto a fixed
-//! body's corner, springs a hundred times stiffer with the implicit integrator. None may
+//! body's corner, springs a hundred times stiffer with the implicit integrator, a membrane
+//! loaded to its clamp limit. None may
 //! produce a non-finite value (the runner stops with `SceneError::BlowUp` if one does), leak
 //! fluid into the body, lose fluid from the tank, or gain energy from nowhere. (The paper's
-//! scenes at twice their default durations and the membrane loaded past its clamp limit are
-//! in `validation.rs`.)
+//! scenes at twice their default durations are in `validation.rs`.)
 
 use springsph_scenes::{builtin, run, RunOptions, Scene, Summary};
 use std::path::PathBuf;
@@ -53,6 +53,17 @@ fn energy_budget(scene: &Scene, summary: &Summary) -> f64 {
     (fluid_mass + body_mass) * 9.81 * height
 }
 
+/// No fluid inside the body or outside the tank, and no energy from nowhere.
+fn assert_sound(scene: &Scene, summary: &Summary, max_energy: f64) {
+    assert_eq!(metric(summary, "max_penetrated_fluid_particles"), 0.0);
+    assert_eq!(metric(summary, "max_outside_tank_particles"), 0.0);
+    let budget = energy_budget(scene, summary);
+    assert!(
+        max_energy < budget,
+        "fluid kinetic energy {max_energy} J, budget {budget} J"
+    );
+}
+
 fn metric(summary: &Summary, key: &str) -> f64 {
     summary.metrics[key]
         .as_f64()
@@ -73,13 +84,7 @@ fn a_box_dropped_from_ten_times_its_height_splashes_without_leaking() {
         ],
     );
     let (summary, max_energy) = run_scene(&scene, "drop");
-    assert_eq!(metric(&summary, "max_penetrated_fluid_particles"), 0.0);
-    assert_eq!(metric(&summary, "max_outside_tank_particles"), 0.0);
-    let budget = energy_budget(&scene, &summary);
-    assert!(
-        max_energy < budget,
-        "fluid kinetic energy {max_energy} J, budget {budget} J"
-    );
+    assert_sound(&scene, &summary, max_energy);
     // It reached the water and is floating or sinking in it, not stuck above.
     assert!(metric(&summary, "body_centroid_y_m") < 0.15);
 }
@@ -99,13 +104,7 @@ fn fluid_poured_onto_a_fixed_bodys_corner_flows_round_it() {
         ],
     );
     let (summary, max_energy) = run_scene(&scene, "pour");
-    assert_eq!(metric(&summary, "max_penetrated_fluid_particles"), 0.0);
-    assert_eq!(metric(&summary, "max_outside_tank_particles"), 0.0);
-    let budget = energy_budget(&scene, &summary);
-    assert!(
-        max_energy < budget,
-        "fluid kinetic energy {max_energy} J, budget {budget} J"
-    );
+    assert_sound(&scene, &summary, max_energy);
     // Held fast: the body's springs never stretched.
     assert!(metric(&summary, "max_body_stretch") < 1.0 + 1e-6);
 }
@@ -122,14 +121,29 @@ fn springs_a_hundred_times_stiffer_stay_stable_with_the_implicit_integrator() {
         ],
     );
     let (summary, max_energy) = run_scene(&scene, "stiff");
-    assert_eq!(metric(&summary, "max_penetrated_fluid_particles"), 0.0);
-    assert_eq!(metric(&summary, "max_outside_tank_particles"), 0.0);
-    let budget = energy_budget(&scene, &summary);
-    assert!(
-        max_energy < budget,
-        "fluid kinetic energy {max_energy} J, budget {budget} J"
-    );
+    assert_sound(&scene, &summary, max_energy);
     // Stiff: the box hardly deforms on impact.
     let stretch = metric(&summary, "max_body_stretch");
     assert!(stretch < 1.05, "max stretch {stretch}");
+}
+
+#[test]
+fn a_membrane_loaded_to_its_clamp_limit_still_holds_the_fluid() {
+    // With the clamp of L_dens raised to 0.5, the k = 5 load (which would take L_dens to
+    // about 0.35) drives the stretched particles' thresholds onto the clamp.
+    let scene = with(
+        builtin("membrane").unwrap(),
+        &[
+            "output.frames=false",
+            "body.stiffness=5",
+            "coupling.min_length_ratio_density=0.5",
+        ],
+    );
+    let (summary, max_energy) = run_scene(&scene, "clamp");
+    assert_eq!(
+        metric(&summary, "min_length_ratio_density"),
+        0.5,
+        "clamp reached"
+    );
+    assert_sound(&scene, &summary, max_energy);
 }

@@ -100,7 +100,7 @@ fn dam_break_front_follows_the_experiments() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-fn membrane_run(threshold: bool) -> serde_json::Map<String, serde_json::Value> {
+fn membrane_run(threshold: bool, duration: f64) -> serde_json::Map<String, serde_json::Value> {
     // Softer than the paper's k = 30 N/m so that the default load stretches the membrane far
     // enough (about 2×) for fluid to slip through without the threshold; the rest as Fig. 2.
     let scene = builtin("membrane")
@@ -110,6 +110,8 @@ fn membrane_run(threshold: bool) -> serde_json::Map<String, serde_json::Value> {
         .with_override("body.stiffness=5")
         .unwrap()
         .with_override(&format!("coupling.length_ratio_threshold={threshold}"))
+        .unwrap()
+        .with_override(&format!("duration={duration}"))
         .unwrap();
     let out = temp_out(&format!("membrane-{threshold}"));
     let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
@@ -120,8 +122,10 @@ fn membrane_run(threshold: bool) -> serde_json::Map<String, serde_json::Value> {
 
 #[test]
 fn membrane_holds_the_fluid_only_with_the_length_ratio_threshold() {
-    let with = membrane_run(true);
-    let without = membrane_run(false);
+    // With the threshold: twice the default 0.8 s (a hard case: the membrane keeps sagging,
+    // measured max stretch 2.58 at 1.6 s); without it, the default duration already leaks.
+    let with = membrane_run(true, 1.6);
+    let without = membrane_run(false, 0.8);
     let stretch =
         |m: &serde_json::Map<String, serde_json::Value>| m["max_body_stretch"].as_f64().unwrap();
     assert_eq!(
@@ -164,7 +168,8 @@ fn falling_box_run(
 
 #[test]
 fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
-    let light = falling_box_run(0.7, 2.0);
+    // Twice the default 2 s (a hard case): it floats on, settled (0.68 at 2 s, 0.67 at 4 s).
+    let light = falling_box_run(0.7, 4.0);
     let fraction = light["submerged_fraction"].as_f64().unwrap();
     assert!(
         (fraction - 0.7).abs() <= 0.05,
@@ -187,16 +192,20 @@ fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
 
 #[test]
 fn jellyfish_swims_forward_pulse_after_pulse() {
+    // Twice the default 2.8 s (a hard case): ten pulses, the last ones with the bell's top
+    // close under the tank's lid.
     let scene = builtin("jellyfish")
         .unwrap()
         .with_override("output.frames=false")
+        .unwrap()
+        .with_override("duration=5.6")
         .unwrap();
     let out = temp_out("jellyfish");
     let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
     let _ = std::fs::remove_dir_all(&out);
     let m = &summary.metrics;
     let pulses = m["pulses"].as_u64().unwrap();
-    assert!(pulses >= 5, "{pulses} pulses");
+    assert!(pulses >= 10, "{pulses} pulses");
     let per_pulse: Vec<f64> = m["pulse_displacements_m"]
         .as_array()
         .unwrap()
@@ -213,4 +222,8 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
     // The water stays calm and in the tank.
     assert!(m["max_speed_m_s"].as_f64().unwrap() < 1.0);
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
+    // Few fluid particles cross the bell: measured 3 by 1 s and 4 until 5 s; once the bell
+    // presses the water against the lid (from 5 s) some are squeezed through it, 18 by 5.6 s.
+    let crossed = m["max_penetrated_fluid_particles"].as_u64().unwrap();
+    assert!(crossed <= 25, "{crossed} fluid particles crossed the bell");
 }
