@@ -241,7 +241,23 @@ fn run_in_pool(
     if let Some(built) = &built {
         // Body particles sit l0/2 + d/2 from the nearest fluid particle, as at a wall.
         let l0 = scene.body.as_ref().map_or(d, |b| b.spacing);
+        let before = water.len();
         body_metrics::carve(&mut water, built.body.state().positions(), 0.5 * (d + l0));
+        if water.len() < before {
+            // Not an error: this is how a body is placed in water (see ARCHITECTURE.md).
+            log::info!(
+                "{}: removed {} fluid particles overlapping the body",
+                scene.name,
+                before - water.len()
+            );
+        }
+        if water.is_empty() {
+            return Err(SceneError::InvalidValue {
+                key: "water".into(),
+                value: format!("{:?}..{:?}", scene.water.min, scene.water.max),
+                rule: "lies entirely inside the body: no fluid particle is left".into(),
+            });
+        }
     }
     let walls = sampling::box_tank(
         tank_min,
@@ -447,7 +463,10 @@ fn run_in_pool(
                     );
                     row.push(("bottom_pressure_centre_pa", c));
                 }
-                SceneKind::Membrane | SceneKind::FallingBox | SceneKind::Jellyfish => {}
+                SceneKind::Membrane
+                | SceneKind::FallingBox
+                | SceneKind::Jellyfish
+                | SceneKind::BoxDrop => {}
             }
             if let Some(body) = sim.body() {
                 let positions = body.state().positions();
@@ -619,7 +638,7 @@ fn run_in_pool(
         );
     }
     match scene.kind {
-        SceneKind::Membrane => {}
+        SceneKind::Membrane | SceneKind::BoxDrop => {}
         SceneKind::FallingBox => {
             if let Some(body) = sim.body() {
                 let positions = body.state().positions();

@@ -19,6 +19,9 @@ pub enum SceneKind {
     FallingBox,
     /// The paper's Figs. 4–5: a pulsing bell swims.
     Jellyfish,
+    /// Reference scene for comparing speed with other SPH codes: a 27,000-particle block dropped
+    /// into a closed box at a fixed time step (fluid metrics only).
+    BoxDrop,
 }
 
 /// Layout of a body's particles.
@@ -247,6 +250,7 @@ pub struct Scene {
 /// Names of the built-in scenes.
 pub fn builtin_names() -> &'static [&'static str] {
     &[
+        "box-drop",
         "dam-break",
         "falling-box",
         "hydrostatic",
@@ -271,6 +275,7 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
 
 fn builtin_without_pictures(name: &str) -> Result<Scene, SceneError> {
     match name {
+        "box-drop" => Ok(box_drop()),
         "dam-break" => Ok(dam_break()),
         "hydrostatic" => Ok(hydrostatic()),
         "membrane" => Ok(membrane()),
@@ -294,6 +299,51 @@ pub fn load_scene(name_or_path: &str) -> Result<Scene, SceneError> {
     }
     let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
     Scene::from_toml(&text, &path.display().to_string())
+}
+
+/// The reference scene for speed comparisons with other SPH implementations (SPlisHSPlasH's
+/// WCSPH takes 26.7 ms per step on this machine class): a 30 × 30 × 30 block of water (27,000
+/// particles, spacing 0.05 m, support radius 0.1 m) against the left wall of a closed box
+/// x ∈ [−1.5, 1.5], y ∈ [0, 2], z ∈ [−0.775, 0.775] m, released 0.25 m above the floor; two
+/// layers of wall particles (contact stiffness 4); fixed dt = 0.5 ms (sound speed 40 m/s: CFL
+/// number c dt/d = 0.4); 1 s.
+fn box_drop() -> Scene {
+    let d = 0.05;
+    let mut fluid = FluidParams::water(d);
+    fluid.sound_speed = 40.0;
+    fluid.time_step = springsph_fluid::TimeStepPolicy::Fixed { dt: 0.0005 };
+    // The block hits the floor at about 6 m/s; at the default 1.0, 1 to 5 of 27,000
+    // particles got through the two wall layers (measured), at 4.0 none.
+    fluid.wall_contact_stiffness = 4.0;
+    Scene {
+        name: "box-drop".into(),
+        kind: SceneKind::BoxDrop,
+        description: "reference for speed comparisons: a 30^3 block (27,000 particles) dropped in a closed 3 x 2 x 1.55 m box, dt = 0.5 ms".into(),
+        duration: 1.0,
+        settle_time: 0.0,
+        settle_damping: 0.0,
+        output: OutputSettings {
+            fps: 20.0,
+            frames: true,
+            ply: false,
+            render: None,
+        },
+        fluid,
+        tank: TankSettings {
+            min: [-1.5, 0.0, -0.775],
+            max: [1.5, 2.0, 0.775],
+            wall_layers: 2,
+            open_top: false,
+            floor_friction: 1.0,
+            side_friction: 1.0,
+        },
+        water: BlockSettings {
+            min: [-1.5, 0.25, -0.75],
+            max: [0.0, 1.75, 0.75],
+        },
+        body: None,
+        coupling: CouplingSettings::default(),
+    }
 }
 
 /// Koshizuka & Oka 1996: a column of width L = 0.146 m and height 2L against the left wall of a
