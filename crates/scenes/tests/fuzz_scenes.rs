@@ -2,6 +2,7 @@
 //! numeric key, either load, validate and run a step, or give an error.
 
 use proptest::prelude::*;
+use springsph_fluid::TimeStepPolicy;
 use springsph_scenes::{builtin, builtin_names, load_scene, run, RunOptions, Scene};
 
 /// Every numeric leaf of the scene's TOML, as a dotted key with its value.
@@ -137,8 +138,13 @@ proptest! {
             return Ok(());
         }
         // Valid: build it and take a step or two; an error is fine, a panic is not.
+        // A few steps at most: a tiny fixed dt (say 1e-9 s) would otherwise make millions.
+        let duration = match edited.fluid.time_step {
+            TimeStepPolicy::Fixed { dt } => (3.0 * f64::from(dt)).min(0.0002),
+            TimeStepPolicy::Adaptive { .. } => 0.0002,
+        };
         let short = edited
-            .with_override("duration=0.0002").unwrap()
+            .with_override(&format!("duration={duration}")).unwrap()
             .with_override("settle_time=0").unwrap()
             .with_override("output.frames=false").unwrap();
         let dir = std::env::temp_dir().join(format!("springsph-fuzz-run-{}", std::process::id()));
