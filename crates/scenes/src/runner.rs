@@ -135,8 +135,11 @@ pub fn resume(
         force: false,
         checkpoint_every: checkpoint.checkpoint_every,
     };
+    if options.threads == Some(0) {
+        return Err(SceneError::Invalid("--threads must be at least 1".into()));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads.unwrap_or(1).max(1))
+        .num_threads(options.threads.unwrap_or(1))
         .build()
         .map_err(|e| SceneError::Invalid(format!("thread pool: {e}")))?;
     pool.install(|| run_in_pool(&scene, &options, progress, Some(checkpoint)))
@@ -965,7 +968,7 @@ impl Failure {
     }
 }
 
-/// The fastest particle, if it is above `limit` (m/s).
+/// The fastest particle, if it is above `limit` (m/s). Runs every step: no allocation.
 fn too_fast(sim: &CoupledSimulation, limit: f32) -> Option<Failure> {
     let fastest = |velocities: &[Vec3], ids: &[u32]| {
         velocities
@@ -975,13 +978,11 @@ fn too_fast(sim: &CoupledSimulation, limit: f32) -> Option<Failure> {
             .fold((0.0f32, 0u32), |a, b| if b.0 > a.0 { b } else { a })
     };
     let fluid = fluid_of(sim).state();
-    let mut candidates = vec![("fluid", fastest(fluid.velocities(), fluid.ids()))];
-    if let Some(body) = sim.body() {
-        let st = body.state();
-        candidates.push(("body", fastest(st.velocities(), st.ids())));
-    }
-    candidates
-        .into_iter()
+    let body = sim
+        .body()
+        .map(|b| ("body", fastest(b.state().velocities(), b.state().ids())));
+    std::iter::once(("fluid", fastest(fluid.velocities(), fluid.ids())))
+        .chain(body)
         .find(|(_, (speed, _))| *speed > limit)
         .map(|(kind, (speed, id))| Failure {
             kind,
