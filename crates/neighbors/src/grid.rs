@@ -4,15 +4,24 @@ use crate::{distance2, first_non_finite, SearchError};
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// Cell edge = radius × (1 + this). The margin absorbs the rounding of the cell assignment, so a
-/// pair closer than the radius in `f32` arithmetic always lies in adjacent cells.
+/// Cells per search radius along an axis in dense mode: cells of half a radius make the
+/// candidate volume around a query (the cells the search sphere can reach) about half of what
+/// one-radius cells give, for 25 contiguous rows instead of 9.
+const CELLS_PER_RADIUS: i64 = 2;
+
+/// Cell edge = radius × (1 + this) / [`CELLS_PER_RADIUS`]. The margin absorbs the rounding of
+/// the cell assignment, so a pair closer than the radius in `f32` arithmetic always lies within
+/// [`CELLS_PER_RADIUS`] cells of each other along each axis.
 const CELL_MARGIN: f64 = 1e-4;
 
-/// A neighbour cell is skipped when the point's distance to it, in cell units, is at least this
-/// squared. Cells are `1 + CELL_MARGIN` radii wide, so this is (1 + 10⁻⁵)² radii²: a margin far
-/// above the `f32` rounding of the distance test, so no pair closer than the radius is skipped.
-const SKIP_THRESHOLD2: f32 =
-    ((1.0 + 1e-5) / (1.0 + CELL_MARGIN)) as f32 * ((1.0 + 1e-5) / (1.0 + CELL_MARGIN)) as f32;
+/// A neighbour cell is skipped when the point's squared distance to it, in cell units, is at
+/// least this. The radius is `CELLS_PER_RADIUS / (1 + CELL_MARGIN)` cells, and the threshold
+/// is (1 + 10⁻⁵)² times its square: a margin far above the `f32` rounding of the distance
+/// test, so no pair closer than the radius is skipped.
+const SKIP_THRESHOLD2: f32 = {
+    let r = (CELLS_PER_RADIUS as f64) * (1.0 + 1e-5) / (1.0 + CELL_MARGIN);
+    (r * r) as f32
+};
 
 /// Largest number of cells along an axis (2⁵²): cell coordinates stay exact in `f64`.
 const MAX_CELLS_PER_AXIS: f64 = 4_503_599_627_370_496.0;
@@ -62,7 +71,7 @@ impl GridGeometry {
             lo = Vec3::ZERO;
             hi = Vec3::ZERO;
         }
-        let cell = f64::from(radius) * (1.0 + CELL_MARGIN);
+        let cell = f64::from(radius) * (1.0 + CELL_MARGIN) / CELLS_PER_RADIUS as f64;
         let inv_cell = 1.0 / cell;
         let mut dims = [1i64; 3];
         let mut total: Option<u64> = Some(1);
@@ -92,7 +101,11 @@ impl GridGeometry {
             (f64::from(p.y) - self.origin[1]) * self.inv_cell,
             (f64::from(p.z) - self.origin[2]) * self.inv_cell,
         ];
-        let c = [u[0].floor(), u[1].floor(), u[2].floor()];
+        let c = [
+            floor_non_negative(u[0]),
+            floor_non_negative(u[1]),
+            floor_non_negative(u[2]),
+        ];
         (
             [c[0] as i64, c[1] as i64, c[2] as i64],
             [
@@ -103,15 +116,102 @@ impl GridGeometry {
         )
     }
 
+    /// Fills `query` for the point `p`: its cell and the rows of cells within reach of a
+    /// sphere of one radius around it, each trimmed in x to the cells the sphere reaches.
+    /// Cells of a row in x are adjacent in dense bucket order, so a row is one range.
+    #[inline]
+    pub(crate) fn query_point(&self, p: Vec3, query: &mut QueryPoint) {
+        const SPAN: usize = (2 * CELLS_PER_RADIUS + 1) as usize;
+        let (c, f) = self.locate(p);
+        query.cell = c;
+        query.rows_len = 0;
+        // Squared gap, in cell units, from the point to the cell at offset o per axis
+        // (index o + R): the distance to the near face of that cell.
+        let gap2 = |k: usize| {
+            let mut gaps = [0.0f32; SPAN];
+            for (slot, gap) in gaps.iter_mut().enumerate() {
+                let o = slot as i64 - CELLS_PER_RADIUS;
+                let d = match o.cmp(&0) {
+                    std::cmp::Ordering::Less => f[k] + (-o - 1) as f32,
+                    std::cmp::Ordering::Equal => 0.0,
+                    std::cmp::Ordering::Greater => (o - 1) as f32 + (1.0 - f[k]),
+                };
+                *gap = d * d;
+            }
+            gaps
+        };
+        let (gx, gy, gz) = (gap2(0), gap2(1), gap2(2));
+        let r = CELLS_PER_RADIUS;
+        let dims = self.dims;
+        for dz in -r..=r {
+            let z = c[2] + dz;
+            let gz2 = gz[(dz + r) as usize];
+            if z < 0 || z >= dims[2] || gz2 >= SKIP_THRESHOLD2 {
+                continue;
+            }
+            for dy in -r..=r {
+                let y = c[1] + dy;
+                let gyz = gz2 + gy[(dy + r) as usize];
+                if y < 0 || y >= dims[1] || gyz >= SKIP_THRESHOLD2 {
+                    continue;
+                }
+                let mut x0 = c[0];
+                while x0 > 0
+                    && c[0] - x0 < r
+                    && gyz + gx[(x0 - 1 - c[0] + r) as usize] < SKIP_THRESHOLD2
+                {
+                    x0 -= 1;
+                }
+                let mut x1 = c[0];
+                while x1 + 1 < dims[0]
+                    && x1 - c[0] < r
+                    && gyz + gx[(x1 + 1 - c[0] + r) as usize] < SKIP_THRESHOLD2
+                {
+                    x1 += 1;
+                }
+                let row = (z * dims[1] + y) * dims[0];
+                query.rows[query.rows_len] = ((row + x0) as usize, (row + x1 + 1) as usize);
+                query.rows_len += 1;
+            }
+        }
+    }
+
+    /// True when `other` bins points into the same cells.
+    pub(crate) fn same_cells(&self, other: &Self) -> bool {
+        self.origin == other.origin
+            && self.inv_cell == other.inv_cell
+            && self.dims == other.dims
+            && self.radius2 == other.radius2
+    }
+
     /// Integer cell coordinates of a point.
     #[inline(always)]
     pub(crate) fn cell_of(&self, p: Vec3) -> [i64; 3] {
         [
-            ((f64::from(p.x) - self.origin[0]) * self.inv_cell).floor() as i64,
-            ((f64::from(p.y) - self.origin[1]) * self.inv_cell).floor() as i64,
-            ((f64::from(p.z) - self.origin[2]) * self.inv_cell).floor() as i64,
+            floor_non_negative((f64::from(p.x) - self.origin[0]) * self.inv_cell) as i64,
+            floor_non_negative((f64::from(p.y) - self.origin[1]) * self.inv_cell) as i64,
+            floor_non_negative((f64::from(p.z) - self.origin[2]) * self.inv_cell) as i64,
         ]
     }
+}
+
+/// `⌊u⌋` for `u ≥ 0` (every point lies inside the grid's bounding box, so its coordinates
+/// relative to the origin are never negative): truncation, which baseline x86-64 does in one
+/// instruction where `f64::floor` is a library call.
+#[inline(always)]
+fn floor_non_negative(u: f64) -> f64 {
+    debug_assert!(u >= 0.0, "point below the grid origin: {u}");
+    (u as i64) as f64
+}
+
+/// The coarse cell (one radius wide) holding a fine cell, which hashed mode works with.
+#[inline(always)]
+fn coarse(c: [i64; 3]) -> [i64; 3] {
+    [
+        c[0] / CELLS_PER_RADIUS,
+        c[1] / CELLS_PER_RADIUS,
+        c[2] / CELLS_PER_RADIUS,
+    ]
 }
 
 /// How a set maps cells to buckets.
@@ -120,7 +220,8 @@ enum Mode {
     /// One bucket per cell of the bounding box, x fastest (bucket = linear cell index).
     #[default]
     Dense,
-    /// Cells folded into a power-of-two table by a spatial hash (sparse clouds).
+    /// Coarse cells (one radius wide, [`CELLS_PER_RADIUS`]³ fine cells) folded into a
+    /// power-of-two table by a spatial hash (sparse clouds).
     Hashed { mask: u64 },
 }
 
@@ -135,13 +236,36 @@ pub(crate) struct BucketTable {
     buckets: Vec<u32>,
 }
 
-/// Per-task memo of the bucket ranges around the last queried cell.
+/// Most fine-cell rows a dense query scans.
+const ROWS: usize = ((2 * CELLS_PER_RADIUS + 1) * (2 * CELLS_PER_RADIUS + 1)) as usize;
+
+/// Per-task memo of the hashed bucket ranges around the last queried coarse cell.
 #[derive(Debug, Default)]
 pub(crate) struct QueryScratch {
-    /// The cell whose ranges are memoised (hashed mode only).
+    /// The coarse cell whose ranges are memoised (hashed mode only).
     cell: Option<[i64; 3]>,
     ranges: [(u32, u32); 27],
     len: usize,
+}
+
+/// One query point's cell and the rows of fine cells its search sphere can reach: the same
+/// for every target set (they share the geometry), so computed once per point.
+#[derive(Debug)]
+pub(crate) struct QueryPoint {
+    cell: [i64; 3],
+    /// `(first cell, one past the last cell)` of each reachable row, as linear cell indices.
+    rows: [(usize, usize); ROWS],
+    rows_len: usize,
+}
+
+impl Default for QueryPoint {
+    fn default() -> Self {
+        Self {
+            cell: [0; 3],
+            rows: [(0, 0); ROWS],
+            rows_len: 0,
+        }
+    }
 }
 
 impl QueryScratch {
@@ -170,7 +294,7 @@ fn spatial_hash(c: [i64; 3]) -> u64 {
 fn bucket_of(mode: Mode, g: &GridGeometry, c: [i64; 3]) -> u32 {
     match mode {
         Mode::Dense => ((c[2] * g.dims[1] + c[1]) * g.dims[0] + c[0]) as u32,
-        Mode::Hashed { mask } => (spatial_hash(c) & mask) as u32,
+        Mode::Hashed { mask } => (spatial_hash(coarse(c)) & mask) as u32,
     }
 }
 
@@ -183,9 +307,15 @@ impl BucketTable {
         &self.sorted_index
     }
 
-    #[inline(always)]
-    fn bucket_of(&self, g: &GridGeometry, c: [i64; 3]) -> u32 {
-        bucket_of(self.mode, g, c)
+    /// True when `positions` are exactly the points binned last time (a static set, such as
+    /// walls), so a rebuild in the same geometry would change nothing.
+    pub(crate) fn holds(&self, positions: &[Vec3]) -> bool {
+        positions.len() == self.sorted_pos.len()
+            && self
+                .sorted_index
+                .par_iter()
+                .zip(self.sorted_pos.par_iter())
+                .all(|(&i, &q)| positions[i as usize] == q)
     }
 
     /// Bins `positions` (already checked finite and inside `g`) by counting sort.
@@ -238,62 +368,18 @@ impl BucketTable {
         self.buckets = buckets;
     }
 
-    /// Dense mode: the bucket ranges of the neighbour cells that the sphere of one radius
-    /// around a point at fraction `f` of cell `c` can reach. Cells of a row in x are adjacent in
-    /// bucket order, so each of the up to nine rows is one range.
-    fn fill_dense_ranges(
-        &self,
-        g: &GridGeometry,
-        c: [i64; 3],
-        f: [f32; 3],
-        scratch: &mut QueryScratch,
-    ) {
+    /// Hashed mode: the deduplicated buckets of all 27 coarse cells around coarse cell `c`.
+    fn fill_hashed_ranges(&self, c: [i64; 3], scratch: &mut QueryScratch) {
         scratch.len = 0;
-        // Squared gap, in cell units, from the point to the cell at offset -1, 0, +1 per axis.
-        let gap2 = |k: usize| {
-            let lo = f[k];
-            let hi = 1.0 - f[k];
-            [lo * lo, 0.0, hi * hi]
+        let Mode::Hashed { mask } = self.mode else {
+            return;
         };
-        let (gx, gy, gz) = (gap2(0), gap2(1), gap2(2));
-        for dz in -1i64..=1 {
-            let z = c[2] + dz;
-            if z < 0 || z >= g.dims[2] {
-                continue;
-            }
-            for dy in -1i64..=1 {
-                let y = c[1] + dy;
-                let gyz = gz[(dz + 1) as usize] + gy[(dy + 1) as usize];
-                if y < 0 || y >= g.dims[1] || gyz >= SKIP_THRESHOLD2 {
-                    continue;
-                }
-                let x0 = if c[0] > 0 && gyz + gx[0] < SKIP_THRESHOLD2 {
-                    c[0] - 1
-                } else {
-                    c[0]
-                };
-                let x1 = if c[0] + 1 < g.dims[0] && gyz + gx[2] < SKIP_THRESHOLD2 {
-                    c[0] + 1
-                } else {
-                    c[0]
-                };
-                let row = (z * g.dims[1] + y) * g.dims[0];
-                let start = self.starts[(row + x0) as usize];
-                let end = self.starts[(row + x1 + 1) as usize];
-                scratch.push(start, end);
-            }
-        }
-    }
-
-    /// Hashed mode: the deduplicated buckets of all 27 cells around `c`.
-    fn fill_hashed_ranges(&self, g: &GridGeometry, c: [i64; 3], scratch: &mut QueryScratch) {
-        scratch.len = 0;
         let mut buckets = [0u32; 27];
         let mut k = 0;
         for dz in -1..=1 {
             for dy in -1..=1 {
                 for dx in -1..=1 {
-                    buckets[k] = self.bucket_of(g, [c[0] + dx, c[1] + dy, c[2] + dz]);
+                    buckets[k] = (spatial_hash([c[0] + dx, c[1] + dy, c[2] + dz]) & mask) as u32;
                     k += 1;
                 }
             }
@@ -312,39 +398,62 @@ impl BucketTable {
 
     /// Appends the original indices of this set's particles with `|p − q|² < radius²` to
     /// `out[*used..]`, advancing `used` (bucket order; ascending when the set is stored in cell
-    /// order), except particle `skip` (the query itself in a self-search, else `u32::MAX`). `out` is grown as needed; entries past `used` are scratch. The append is
-    /// branch-free: every candidate is written and the cursor advances only for hits.
+    /// order), except particle `skip` (the query itself in a self-search, else `u32::MAX`).
+    /// `query` is `p`'s cell and reachable rows ([`GridGeometry::query_point`]). `out` is grown
+    /// as needed; entries past `used` are scratch. The append is branch-free: every candidate
+    /// is written and the cursor advances only for hits.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     pub(crate) fn gather(
         &self,
         g: &GridGeometry,
         p: Vec3,
+        query: &QueryPoint,
         skip: u32,
         scratch: &mut QueryScratch,
         out: &mut Vec<u32>,
         used: &mut usize,
     ) {
-        let (c, f) = g.locate(p);
         match self.mode {
-            Mode::Dense => self.fill_dense_ranges(g, c, f, scratch),
+            Mode::Dense => {
+                let starts = &self.starts;
+                let ranges = query.rows[..query.rows_len]
+                    .iter()
+                    .map(|&(first, last)| (starts[first] as usize, starts[last] as usize));
+                self.scan(g, p, ranges, skip, out, used);
+            }
             Mode::Hashed { .. } => {
+                let c = coarse(query.cell);
                 if scratch.cell != Some(c) {
-                    self.fill_hashed_ranges(g, c, scratch);
+                    self.fill_hashed_ranges(c, scratch);
                     scratch.cell = Some(c);
                 }
+                let ranges = scratch.ranges[..scratch.len]
+                    .iter()
+                    .map(|&(s, e)| (s as usize, e as usize));
+                self.scan(g, p, ranges, skip, out, used);
             }
         }
-        let candidates: usize = scratch.ranges[..scratch.len]
-            .iter()
-            .map(|&(s, e)| (e - s) as usize)
-            .sum();
+    }
+
+    /// The distance test over candidate ranges of the sorted arrays.
+    #[inline(always)]
+    fn scan(
+        &self,
+        g: &GridGeometry,
+        p: Vec3,
+        ranges: impl Iterator<Item = (usize, usize)> + Clone,
+        skip: u32,
+        out: &mut Vec<u32>,
+        used: &mut usize,
+    ) {
+        let candidates: usize = ranges.clone().map(|(s, e)| e - s).sum();
         if out.len() < *used + candidates {
             out.resize(2 * (*used + candidates), 0);
         }
         let radius2 = g.radius2;
         let mut write = *used;
-        for &(start, end) in &scratch.ranges[..scratch.len] {
-            let (start, end) = (start as usize, end as usize);
+        for (start, end) in ranges {
             let candidates = &self.sorted_pos[start..end];
             let ids = &self.sorted_index[start..end];
             for (q, &j) in candidates.iter().zip(ids) {

@@ -1,11 +1,14 @@
 //! Uniform-grid bucket neighbour search for springsph, with the paper's spring-aware pair filter.
 //!
-//! Several point sets (fluid, body, wall, …) share one grid of cubic cells of edge ≈ the search
-//! radius `h`. Each update bins every set's particles into cells by a counting sort (no hash map
-//! in the hot path), then, for every enabled (query set, target set) pair, writes a
-//! [`NeighborList`] in CSR form (offsets + indices): for each query particle, the indices of the
-//! target particles strictly closer than `h` (`|r_i − r_j|² < h²`, computed in `f32`), in
-//! ascending order. A particle is never its own neighbour. Results depend only on the input, not
+//! Several point sets (fluid, body, wall, …) share one grid of cubic cells of edge ≈ half the
+//! search radius `h`. Each update bins every set's particles into cells by a counting sort (no
+//! hash map in the hot path; a set whose points did not move, such as walls, keeps its bins),
+//! then, for every enabled (query set, target set) pair, writes a [`NeighborList`] in CSR form
+//! (offsets + indices): for each query particle, the indices of the target particles strictly
+//! closer than `h` (`|r_i − r_j|² < h²`, computed in `f32`), in ascending order. A query scans
+//! the up to 25 rows of cells its search sphere reaches, trimmed per row, computed once per
+//! query point for all its target sets; where two distinct sets search each other, the later
+//! set's list is the transpose of the earlier one's (the same pairs, no second search). A particle is never its own neighbour. Results depend only on the input, not
 //! on the rayon thread count: they are bit-identical for any number of threads.
 //!
 //! **Spring-aware search** (Hirato & Kawaguchi 2009, Fig. 1): a set may carry a [`PairFilter`], a
@@ -156,11 +159,23 @@ impl SetId {
 /// hence the output, never depends on the thread count.
 const CHUNK: usize = 1024;
 
+/// Hashed-mode memo slots per query task: one per directly searched target up to this many;
+/// further targets share the last slot (correct, only less memoised).
+const MAX_DIRECT_TARGETS: usize = 8;
+
 #[derive(Debug, Default)]
 struct PointSet {
     len: usize,
+    /// Whether `table` holds a binning of this set's points.
+    binned: bool,
     filter: Option<PairFilter>,
     table: BucketTable,
+}
+
+/// One query chunk's output buffers, one per target set searched directly.
+#[derive(Debug, Default)]
+struct ChunkSet {
+    buffers: Vec<ChunkBuffer>,
 }
 
 #[derive(Debug, Default)]
@@ -182,7 +197,9 @@ pub struct NeighborSearch {
     lists: Vec<NeighborList>,
     updated: bool,
     geometry: GridGeometry,
-    chunks: Vec<ChunkBuffer>,
+    chunks: Vec<ChunkSet>,
+    /// Scratch: the targets one query set searches directly in an update.
+    direct: Vec<usize>,
 }
 
 impl NeighborSearch {
@@ -199,6 +216,7 @@ impl NeighborSearch {
             updated: false,
             geometry: GridGeometry::default(),
             chunks: Vec::new(),
+            direct: Vec::new(),
         })
     }
 
@@ -307,71 +325,121 @@ impl NeighborSearch {
             }
         }
         self.updated = false;
-        self.geometry = GridGeometry::enclosing(positions, self.radius)?;
+        let geometry = GridGeometry::enclosing(positions, self.radius)?;
+        let same_cells = geometry.same_cells(&self.geometry);
+        self.geometry = geometry;
         for (set, p) in self.sets.iter_mut().zip(positions) {
+            // A static set (walls) in unchanged cells keeps its bins.
+            if !(same_cells && set.binned && set.table.holds(p)) {
+                set.table.rebuild(&self.geometry, p);
+                set.binned = true;
+            }
             set.len = p.len();
-            set.table.rebuild(&self.geometry, p);
         }
+        let mut direct = std::mem::take(&mut self.direct);
+        for (q, query) in positions.iter().enumerate() {
+            direct.clear();
+            direct.extend(
+                (0..n_sets).filter(|&t| self.searches[q * n_sets + t] && !self.transposed(q, t)),
+            );
+            if !direct.is_empty() {
+                self.query_set(q, &direct, query);
+            }
+        }
+        self.direct = direct;
         for (q, query) in positions.iter().enumerate() {
             for t in 0..n_sets {
-                if !self.searches[q * n_sets + t] {
-                    continue;
+                if self.searches[q * n_sets + t] && self.transposed(q, t) {
+                    let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
+                    list.transpose_from(&self.lists[t * n_sets + q], query.len());
+                    self.lists[q * n_sets + t] = list;
                 }
-                let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
-                self.query_pair(q, t, query, &mut list);
-                self.lists[q * n_sets + t] = list;
             }
         }
         self.updated = true;
         Ok(())
     }
 
-    fn query_pair(&mut self, q: usize, t: usize, query: &[Vec3], out: &mut NeighborList) {
+    /// Whether the `query` → `target` list is the transpose of `target` → `query` rather than
+    /// a search of its own: for distinct sets that search each other, the set added later
+    /// takes the transpose. The distance test is symmetric in `f32` (`a − b` is exactly
+    /// `−(b − a)`), so the lists are exactly those a search would give, and ascending.
+    fn transposed(&self, query: usize, target: usize) -> bool {
+        let n = self.sets.len();
+        query > target && self.searches[target * n + query]
+    }
+
+    /// Searches each of `targets` for every particle of set `q`, computing the reachable
+    /// cells of each query point once for all targets.
+    fn query_set(&mut self, q: usize, targets: &[usize], query: &[Vec3]) {
         let n_chunks = query.len().div_ceil(CHUNK);
         if self.chunks.len() < n_chunks {
-            self.chunks.resize_with(n_chunks, ChunkBuffer::default);
+            self.chunks.resize_with(n_chunks, ChunkSet::default);
+        }
+        for chunk in &mut self.chunks[..n_chunks] {
+            if chunk.buffers.len() < targets.len() {
+                chunk
+                    .buffers
+                    .resize_with(targets.len(), ChunkBuffer::default);
+            }
         }
         let geometry = &self.geometry;
-        let target = &self.sets[t].table;
-        let filter = if q == t {
-            self.sets[q].filter.as_ref()
-        } else {
-            None
-        };
-        let same_set = q == t;
+        let sets = &self.sets;
         self.chunks[..n_chunks]
             .par_iter_mut()
             .zip(query.par_chunks(CHUNK))
             .enumerate()
-            .for_each(|(c, (buffer, points))| {
-                buffer.counts.clear();
-                buffer.used = 0;
-                let mut scratch = grid::QueryScratch::default();
+            .for_each(|(c, (chunk, points))| {
+                for buffer in &mut chunk.buffers[..targets.len()] {
+                    buffer.counts.clear();
+                    buffer.used = 0;
+                }
+                let mut scratch: [grid::QueryScratch; MAX_DIRECT_TARGETS] = Default::default();
+                let mut point = grid::QueryPoint::default();
                 for (k, &p) in points.iter().enumerate() {
                     let i = (c * CHUNK + k) as u32;
-                    let start = buffer.used;
-                    let mut end = start;
-                    let skip = if same_set { i } else { u32::MAX };
-                    target.gather(
-                        geometry,
-                        p,
-                        skip,
-                        &mut scratch,
-                        &mut buffer.indices,
-                        &mut end,
-                    );
-                    let found = &mut buffer.indices[start..end];
-                    if !found.is_sorted() {
-                        found.sort_unstable();
+                    geometry.query_point(p, &mut point);
+                    for (slot, (&t, buffer)) in
+                        targets.iter().zip(chunk.buffers.iter_mut()).enumerate()
+                    {
+                        let same_set = q == t;
+                        let skip = if same_set { i } else { u32::MAX };
+                        let start = buffer.used;
+                        let mut end = start;
+                        sets[t].table.gather(
+                            geometry,
+                            p,
+                            &point,
+                            skip,
+                            &mut scratch[slot.min(MAX_DIRECT_TARGETS - 1)],
+                            &mut buffer.indices,
+                            &mut end,
+                        );
+                        let found = &mut buffer.indices[start..end];
+                        if !found.is_sorted() {
+                            found.sort_unstable();
+                        }
+                        if same_set {
+                            if let Some(filter) = &sets[q].filter {
+                                end = remove_sorted(
+                                    &mut buffer.indices,
+                                    start,
+                                    end,
+                                    filter.excluded(i),
+                                );
+                            }
+                        }
+                        buffer.used = end;
+                        buffer.counts.push((end - start) as u32);
                     }
-                    if let Some(filter) = filter {
-                        end = remove_sorted(&mut buffer.indices, start, end, filter.excluded(i));
-                    }
-                    buffer.used = end;
-                    buffer.counts.push((end - start) as u32);
                 }
             });
-        out.assemble(&self.chunks[..n_chunks], query.len());
+        let n_sets = self.sets.len();
+        for (slot, &t) in targets.iter().enumerate() {
+            let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
+            list.assemble(&self.chunks[..n_chunks], slot, query.len());
+            self.lists[q * n_sets + t] = list;
+        }
     }
 
     /// The neighbour list of `query` in `target` from the last [`update`](Self::update): for each

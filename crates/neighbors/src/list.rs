@@ -1,6 +1,6 @@
 //! CSR neighbour lists.
 
-use crate::{ChunkBuffer, CHUNK};
+use crate::{ChunkSet, CHUNK};
 
 /// Neighbour lists in compressed-sparse-row form: the neighbours of query particle `i` are
 /// `indices[offsets[i]..offsets[i + 1]]`, ascending, as indices into the target set.
@@ -58,30 +58,57 @@ impl NeighborList {
     }
 
     /// Concatenates per-chunk results into CSR, reusing this list's buffers.
-    pub(crate) fn assemble(&mut self, chunks: &[ChunkBuffer], n: usize) {
+    pub(crate) fn assemble(&mut self, chunks: &[ChunkSet], slot: usize, n: usize) {
         self.offsets.clear();
         self.offsets.reserve(n + 1);
         self.offsets.push(0);
         let mut running = 0usize;
         for chunk in chunks {
-            for &c in &chunk.counts {
+            for &c in &chunk.buffers[slot].counts {
                 running += c as usize;
                 self.offsets.push(running);
             }
         }
         self.indices.resize(running, 0);
-        copy_chunks(&mut self.indices, chunks, &self.offsets, 0);
+        copy_chunks(&mut self.indices, chunks, slot, &self.offsets, 0);
+    }
+
+    /// Makes this list the transpose of `source` (whose targets are this list's `rows` query
+    /// particles): row `t` holds every `i` with `t` among `source`'s neighbours of `i`, in
+    /// ascending order. A counting sort, O(pairs + rows), reusing this list's buffers.
+    pub(crate) fn transpose_from(&mut self, source: &NeighborList, rows: usize) {
+        self.offsets.clear();
+        self.offsets.resize(rows + 1, 0);
+        for &t in &source.indices {
+            self.offsets[t as usize + 1] += 1;
+        }
+        for t in 0..rows {
+            self.offsets[t + 1] += self.offsets[t];
+        }
+        self.indices.resize(source.indices.len(), 0);
+        // offsets[t] is the next free slot of row t; afterwards it is row t's end, which the
+        // shift below turns back into starts.
+        for i in 0..source.len() {
+            for &t in source.neighbors(i) {
+                let slot = &mut self.offsets[t as usize];
+                self.indices[*slot] = i as u32;
+                *slot += 1;
+            }
+        }
+        self.offsets.copy_within(0..rows, 1);
+        self.offsets[0] = 0;
     }
 }
 
 /// Copies `chunks` (the first of which is chunk number `first`) into `dst`, splitting the work
 /// recursively with `rayon::join` so the copy runs in parallel without any allocation.
-fn copy_chunks(dst: &mut [u32], chunks: &[ChunkBuffer], offsets: &[usize], first: usize) {
+fn copy_chunks(dst: &mut [u32], chunks: &[ChunkSet], slot: usize, offsets: &[usize], first: usize) {
     if chunks.len() <= 8 {
         let mut at = 0;
         for chunk in chunks {
-            dst[at..at + chunk.used].copy_from_slice(&chunk.indices[..chunk.used]);
-            at += chunk.used;
+            let buffer = &chunk.buffers[slot];
+            dst[at..at + buffer.used].copy_from_slice(&buffer.indices[..buffer.used]);
+            at += buffer.used;
         }
         return;
     }
@@ -90,7 +117,7 @@ fn copy_chunks(dst: &mut [u32], chunks: &[ChunkBuffer], offsets: &[usize], first
     let (left, right) = dst.split_at_mut(split);
     let (left_chunks, right_chunks) = chunks.split_at(mid);
     rayon::join(
-        || copy_chunks(left, left_chunks, offsets, first),
-        || copy_chunks(right, right_chunks, offsets, first + mid),
+        || copy_chunks(left, left_chunks, slot, offsets, first),
+        || copy_chunks(right, right_chunks, slot, offsets, first + mid),
     );
 }

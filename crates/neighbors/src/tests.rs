@@ -92,6 +92,44 @@ proptest! {
         check_against_oracle(&[fluid, body, wall], 0.1, &[None, filter, None])?;
     }
 
+    /// A set whose points do not move between updates keeps its bins (walls); one whose
+    /// points moved, even one point by a hair, or whose grid changed, is binned again.
+    #[test]
+    fn repeated_updates_with_a_static_set_match_brute_force(
+        fluid in cloud(200, 1.0, 0.1),
+        moved in cloud(200, 1.2, 0.1),
+        wall in cloud(150, 1.0, 0.1),
+        nudge in 0usize..150,
+    ) {
+        let radius = 0.1;
+        let mut search = NeighborSearch::new(radius).unwrap();
+        let (f, w) = (search.add_set(), search.add_set());
+        search.enable_search(f, &[f, w]).unwrap();
+        search.enable_search(w, &[f, w]).unwrap();
+        let check = |search: &NeighborSearch, sets: [&[Vec3]; 2]| -> Result<(), TestCaseError> {
+            for (q, qid) in [(0, f), (1, w)] {
+                for (t, tid) in [(0, f), (1, w)] {
+                    let expected = brute_force(sets[q], sets[t], radius, q == t, None).unwrap();
+                    prop_assert_eq!(search.neighbors(qid, tid).unwrap(), &expected);
+                }
+            }
+            Ok(())
+        };
+        search.update(&[&fluid, &wall]).unwrap();
+        check(&search, [&fluid, &wall])?;
+        // The fluid moves (the grid may grow); the walls stay.
+        search.update(&[&moved, &wall]).unwrap();
+        check(&search, [&moved, &wall])?;
+        // One wall point moves by a few ulps.
+        let mut nudged = wall.clone();
+        if !nudged.is_empty() {
+            let k = nudge % nudged.len();
+            nudged[k].x = f32::from_bits(nudged[k].x.to_bits() + 3);
+        }
+        search.update(&[&moved, &nudged]).unwrap();
+        check(&search, [&moved, &nudged])?;
+    }
+
     #[test]
     fn grid_matches_brute_force_sparse_huge_box(
         points in proptest::collection::vec(
