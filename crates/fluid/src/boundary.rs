@@ -96,6 +96,15 @@ impl Boundary {
         self.positions.is_empty()
     }
 
+    /// Puts the particles into the order of `perm` (new → old).
+    pub(crate) fn permute(
+        &mut self,
+        perm: &springsph_neighbors::Permutation,
+    ) -> Result<(), FluidError> {
+        perm.apply_all(&mut [&mut self.positions, &mut self.volumes, &mut self.friction])?;
+        Ok(())
+    }
+
     /// Wall particle positions (m).
     pub fn positions(&self) -> &[Vec3] {
         &self.positions

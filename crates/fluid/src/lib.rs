@@ -42,12 +42,14 @@ mod partner;
 pub mod sampling;
 mod solver;
 mod state;
+mod timing;
 
 pub use boundary::{akinci_volumes, Boundary};
-pub use params::{EquationOfState, FluidParams, PressureForce, TimeStepPolicy};
+pub use params::{EquationOfState, FluidParams, PressureForce, PressureSolver, TimeStepPolicy};
 pub use partner::PartnerParticles;
 pub use solver::{FluidDiagnostics, FluidSnapshot, FluidSolver, StepLimit, StepReport};
 pub use state::FluidState;
+pub use timing::PhaseTimes;
 
 use rayon::prelude::*;
 use springsph_kernels::KernelError;
@@ -140,3 +142,6 @@ pub(crate) fn check_non_negative(name: &'static str, value: f32) -> Result<(), F
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod iisph_tests;

@@ -56,7 +56,54 @@ pub enum TimeStepPolicy {
     },
 }
 
-/// Parameters of the WCSPH fluid. All SI.
+/// How pressures are found.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "kebab-case", deny_unknown_fields)
+)]
+pub enum PressureSolver {
+    /// Weakly compressible SPH: pressures from the state equation at each particle's density
+    /// (paper eq. 4, or Tait). Needs a step below the acoustic CFL limit `d / c`.
+    #[default]
+    Wcsph,
+    /// Implicit incompressible SPH (Ihmsen et al. 2014): each step solves the pressure Poisson
+    /// equation `Δt² ∇·(∇p/ρ) = ρ0_i − ρ*_i` by relaxed Jacobi iterations, with walls and body
+    /// particles as boundaries that mirror the fluid particle's pressure, until the mean
+    /// predicted compression is below `max_density_error`. The step is limited by the flow
+    /// speed only (`cfl · d / v_max`), not by the sound speed. Each fluid particle's own rest
+    /// density `ρ0_i` is its target; a body particle of rest density `ρ0_b` (the coupling's
+    /// length-ratio threshold) counts with `ρ0/ρ0_b` times its SPH mass, so a stretched body
+    /// (lower threshold) holds the fluid off as the state equation's higher pressure does in
+    /// WCSPH.
+    Iisph {
+        /// Target mean compression `max(ρ − ρ0_i, 0)/ρ0_i` over the fluid (e.g. 0.001).
+        max_density_error: f32,
+        /// Most Jacobi iterations per step (at least 2 are always taken).
+        max_iterations: u32,
+        /// Jacobi relaxation factor ω in (0, 1] (Ihmsen et al. use 0.5).
+        relaxation: f32,
+    },
+}
+
+impl PressureSolver {
+    /// IISPH at a 0.1 % mean density error, at most 100 iterations, ω = 0.5.
+    pub fn iisph() -> Self {
+        Self::Iisph {
+            max_density_error: 0.001,
+            max_iterations: 100,
+            relaxation: 0.5,
+        }
+    }
+
+    /// True for an incompressible solver (the step ignores the sound speed).
+    pub fn is_incompressible(&self) -> bool {
+        !matches!(self, Self::Wcsph)
+    }
+}
+
+/// Parameters of the SPH fluid. All SI.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
@@ -96,6 +143,9 @@ pub struct FluidParams {
     pub time_step: TimeStepPolicy,
     /// Reorder particles into grid-cell order every this many steps (0: never).
     pub reorder_interval: u32,
+    /// The pressure solver (WCSPH unless set).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub solver: PressureSolver,
 }
 
 impl FluidParams {
@@ -121,6 +171,7 @@ impl FluidParams {
                 max_dt: 1e-3,
             },
             reorder_interval: 32,
+            solver: PressureSolver::Wcsph,
         }
     }
 
@@ -159,6 +210,36 @@ impl FluidParams {
                 value: f64::NAN,
                 rule: "must be finite",
             });
+        }
+        if let PressureSolver::Iisph {
+            max_density_error,
+            max_iterations,
+            relaxation,
+        } = self.solver
+        {
+            check_positive("solver.max_density_error", max_density_error)?;
+            if max_density_error >= 1.0 {
+                return Err(FluidError::InvalidParameter {
+                    name: "solver.max_density_error",
+                    value: f64::from(max_density_error),
+                    rule: "must be below 1 (it is a fraction: 0.001 is 0.1 %)",
+                });
+            }
+            if max_iterations == 0 {
+                return Err(FluidError::InvalidParameter {
+                    name: "solver.max_iterations",
+                    value: 0.0,
+                    rule: "must be at least 1",
+                });
+            }
+            check_positive("solver.relaxation", relaxation)?;
+            if relaxation > 1.0 {
+                return Err(FluidError::InvalidParameter {
+                    name: "solver.relaxation",
+                    value: f64::from(relaxation),
+                    rule: "must be in (0, 1]",
+                });
+            }
         }
         match self.time_step {
             TimeStepPolicy::Fixed { dt } => check_positive("time_step.dt", dt)?,

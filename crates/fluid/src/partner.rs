@@ -187,6 +187,20 @@ pub(crate) fn partner_density_and_pressure(
     Ok(())
 }
 
+/// How the fluid's pairs act on partners in [`partner_forces`].
+#[derive(Clone, Copy)]
+pub(crate) enum FluidPairs<'a> {
+    /// WCSPH: the symmetric pair form with the partner's own density and pressure.
+    Wcsph,
+    /// IISPH: the partner is a boundary of mass `psi[b]` (threshold-scaled) mirroring the
+    /// fluid particle's pressure, `F_b = m_i psi_b 2 p_i/ρ_i² ∇W_ib`; viscosity with the
+    /// partner's unscaled volume `ψ_b/ρ0`.
+    Mirrored {
+        /// The scaled boundary masses (kg).
+        psi: &'a [f32],
+    },
+}
+
 /// SPH forces on the partners (N), the exact opposites of their pairs' forces on the fluid:
 /// pressure (same pair form as the fluid) and viscosity with fluid and non-excluded partners,
 /// wall pressure, and the wall contact potential.
@@ -200,12 +214,14 @@ pub(crate) fn partner_forces(
     (fluid_set, wall_set): (SetId, SetId),
     partner: &mut PartnerSet,
     input: &PartnerParticles<'_>,
+    fluid_pairs: FluidPairs<'_>,
 ) -> Result<(), FluidError> {
     let to_fluid = search.neighbors(partner.set, fluid_set)?;
     let to_partner = search.neighbors(partner.set, partner.set)?;
     let to_wall = search.neighbors(partner.set, wall_set)?;
     let n = input.positions.len();
     partner.forces.resize(n, Vec3::ZERO);
+    let rest = params.rest_density;
     let (spiky, viscosity) = (kernels.spiky, kernels.viscosity);
     let muller = params.pressure_force == PressureForce::Muller;
     let mu = params.viscosity;
@@ -238,12 +254,30 @@ pub(crate) fn partner_forces(
             let pair = |m_j: f32, rho_j: f32, p_j: f32| pairing.factor(m_j, rho_j, p_j);
             let mut pressure_sum = Vec3::ZERO;
             let mut viscous_sum = Vec3::ZERO;
-            for &i in to_fluid.neighbors(b) {
-                let i = i as usize;
-                let r = x - fx[i];
-                pressure_sum += spiky.gradient(r) * pair(fm[i], frho[i], fp[i]);
-                if mu > 0.0 {
-                    viscous_sum += (fv[i] - v) * (fm[i] / frho[i] * viscosity.laplacian(r));
+            let mut mirrored_viscous = Vec3::ZERO;
+            match fluid_pairs {
+                FluidPairs::Wcsph => {
+                    for &i in to_fluid.neighbors(b) {
+                        let i = i as usize;
+                        let r = x - fx[i];
+                        pressure_sum += spiky.gradient(r) * pair(fm[i], frho[i], fp[i]);
+                        if mu > 0.0 {
+                            viscous_sum += (fv[i] - v) * (fm[i] / frho[i] * viscosity.laplacian(r));
+                        }
+                    }
+                }
+                FluidPairs::Mirrored { psi: scaled } => {
+                    let scale = scaled[b] / m;
+                    for &i in to_fluid.neighbors(b) {
+                        let i = i as usize;
+                        let r = x - fx[i];
+                        let p_over = fp[i] / (frho[i] * frho[i]);
+                        pressure_sum += spiky.gradient(r) * (fm[i] * scale * 2.0 * p_over);
+                        if mu > 0.0 {
+                            mirrored_viscous +=
+                                (fv[i] - v) * (fm[i] / frho[i] * viscosity.laplacian(r));
+                        }
+                    }
                 }
             }
             let self_pairs = if input.self_interaction {
@@ -269,7 +303,8 @@ pub(crate) fn partner_forces(
                 pressure_sum +=
                     spiky.gradient(r) * pair(psi, walls.densities[w], walls.pressures[w]);
             }
-            *force = (-pressure_sum + viscous_sum * (mu * inv_rho) + wall_contact * contact) * m;
+            *force = (-pressure_sum + viscous_sum * (mu * inv_rho) + wall_contact * contact) * m
+                + mirrored_viscous * (mu * m / rest);
         });
     Ok(())
 }

@@ -11,7 +11,10 @@ use springsph_kernels::{
 };
 use springsph_neighbors::{NeighborList, NeighborSearch, PairFilter, SetId};
 
+mod iisph;
+
 use crate::partner::PartnerView;
+use crate::timing::{Lap, PhaseTimes};
 use crate::PartnerParticles;
 
 /// What limited a step's size.
@@ -40,6 +43,8 @@ pub struct StepReport {
     pub limit: StepLimit,
     /// Simulated time after the step (s).
     pub time: f64,
+    /// Pressure iterations of the incompressible solver (0 for WCSPH).
+    pub pressure_iterations: u32,
 }
 
 /// Whole-fluid diagnostics, reduced in `f64` over fixed chunks (thread-count independent).
@@ -64,6 +69,9 @@ pub(crate) struct Kernels {
     pub(crate) poly6: Poly6,
     pub(crate) spiky: Spiky,
     pub(crate) viscosity: Viscosity,
+    /// The incompressible solver's kernel: density and every gradient from one kernel, so the
+    /// predicted density change is the derivative of the density sum.
+    pub(crate) cubic: iisph::ScaledCubic,
 }
 
 /// What carries a [`FluidSolver`] from one step to the next, for checkpoints: see
@@ -103,10 +111,15 @@ pub struct FluidSolver {
     wall_base_density: Vec<f32>,
     wall_densities: Vec<f32>,
     wall_pressures: Vec<f32>,
+    /// Per fluid particle, this step: `p/ρ²` and `m/ρ`, so the force pass divides per
+    /// particle, not per pair.
+    pair_terms: PairTerms,
     velocity_damping: f32,
     partners: Option<crate::partner::PartnerSet>,
     time: f64,
     steps: u64,
+    phase_times: PhaseTimes,
+    iisph: iisph::IisphScratch,
 }
 
 impl FluidSolver {
@@ -120,16 +133,23 @@ impl FluidSolver {
         params.validate()?;
         state.validate()?;
         let h = params.support_radius;
+        let poly6 = Poly6::new(h)?;
         let kernels = Kernels {
-            poly6: Poly6::new(h)?,
+            poly6,
             spiky: Spiky::new(h)?,
             viscosity: Viscosity::new(h)?,
+            cubic: iisph::ScaledCubic::matching(&poly6, h, params.particle_spacing)?,
         };
         let mut search = NeighborSearch::new(h)?;
         let fluid_set = search.add_set();
         let wall_set = search.add_set();
         search.enable_search(fluid_set, &[fluid_set, wall_set])?;
         search.enable_search(wall_set, &[wall_set])?;
+        search.update(&[&[], boundary.positions()])?;
+        // Walls in the grid's cell order: every list that targets them comes out ascending
+        // (no sorting per query) and their sums read memory in order.
+        let mut boundary = boundary;
+        boundary.permute(&search.cell_order(wall_set)?)?;
         search.update(&[&[], boundary.positions()])?;
         let wall_lists = search.neighbors(wall_set, wall_set)?;
         let w0 = kernels.poly6.value_r2(0.0);
@@ -158,10 +178,13 @@ impl FluidSolver {
             wall_densities: wall_base_density.clone(),
             wall_base_density,
             wall_pressures: vec![0.0; n_walls],
+            pair_terms: PairTerms::default(),
             velocity_damping: 0.0,
             partners: None,
             time: 0.0,
             steps: 0,
+            phase_times: PhaseTimes::default(),
+            iisph: iisph::IisphScratch::default(),
         })
     }
 
@@ -180,7 +203,9 @@ impl FluidSolver {
         &mut self.state
     }
 
-    /// The walls.
+    /// The walls, in the solver's storage order (the neighbour grid's cell order, which the
+    /// solver puts them in when it is built; [`wall_densities`](Self::wall_densities) and
+    /// [`wall_pressures`](Self::wall_pressures) follow it).
     pub fn boundary(&self) -> &Boundary {
         &self.boundary
     }
@@ -251,6 +276,16 @@ impl FluidSolver {
         self.steps
     }
 
+    /// Wall-clock time spent in each phase of the steps so far: the solver's profile.
+    pub fn phase_times(&self) -> &PhaseTimes {
+        &self.phase_times
+    }
+
+    /// Zeroes [`phase_times`](Self::phase_times) (say, after a warm-up).
+    pub fn reset_phase_times(&mut self) {
+        self.phase_times.reset();
+    }
+
     /// Advances the fluid by one step. Fails if partner particles were enabled: use
     /// [`step_with_partners`](Self::step_with_partners) then.
     pub fn step(&mut self) -> Result<StepReport, FluidError> {
@@ -295,6 +330,7 @@ impl FluidSolver {
             }
             (Some(_), None) => unreachable!("step() refuses this case"),
         };
+        let mut lap = Lap::start();
         let interval = u64::from(self.params.reorder_interval);
         if interval > 0 && self.steps > 0 && self.steps % interval == 0 {
             let perm = self.search.cell_order(self.fluid_set)?;
@@ -315,6 +351,10 @@ impl FluidSolver {
         if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
             partner.set_masses(input.volumes, self.params.rest_density);
         }
+        lap.lap(&mut self.phase_times.search);
+        if self.params.solver.is_incompressible() {
+            return self.step_iisph(partners, lap);
+        }
         density_and_pressure(
             &self.params,
             &self.kernels,
@@ -324,8 +364,51 @@ impl FluidSolver {
             wall_lists,
             partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
         );
-        // Partner pressures extrapolate this step's fluid pressures.
-        if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
+        self.pair_terms.update(&self.state);
+        lap.lap(&mut self.phase_times.density);
+        // Partner and wall pressures extrapolate this step's fluid pressures.
+        self.boundary_pressures(partners.as_ref())?;
+        let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
+        let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
+        lap.lap(&mut self.phase_times.boundary);
+        accelerations(
+            &self.params,
+            &self.kernels,
+            &mut self.state,
+            Walls {
+                boundary: &self.boundary,
+                densities: &self.wall_densities,
+                pressures: &self.wall_pressures,
+            },
+            fluid_lists,
+            wall_lists,
+            partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
+            &self.pair_terms,
+        );
+        self.compute_partner_forces(partners.as_ref(), crate::partner::FluidPairs::Wcsph)?;
+        lap.lap(&mut self.phase_times.forces);
+        let (dt, limit) = self.choose_dt();
+        integrate(&mut self.state, dt, self.velocity_damping);
+        self.time += f64::from(dt);
+        self.steps += 1;
+        self.check_finite()?;
+        lap.lap(&mut self.phase_times.integrate);
+        self.phase_times.steps += 1;
+        Ok(StepReport {
+            dt,
+            limit,
+            time: self.time,
+            pressure_iterations: 0,
+        })
+    }
+
+    /// Wall and partner densities and pressures from this step's fluid (see
+    /// `wall_density_and_pressure` and `partner_density_and_pressure`).
+    fn boundary_pressures(
+        &mut self,
+        partners: Option<&PartnerParticles<'_>>,
+    ) -> Result<(), FluidError> {
+        if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners) {
             crate::partner::partner_density_and_pressure(
                 &self.params,
                 &self.kernels,
@@ -347,20 +430,16 @@ impl FluidSolver {
             &mut self.wall_densities,
             &mut self.wall_pressures,
         );
-        accelerations(
-            &self.params,
-            &self.kernels,
-            &mut self.state,
-            Walls {
-                boundary: &self.boundary,
-                densities: &self.wall_densities,
-                pressures: &self.wall_pressures,
-            },
-            fluid_lists,
-            wall_lists,
-            partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
-        );
-        if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
+        Ok(())
+    }
+
+    /// The SPH forces on the partners, if any, with the fluid's pairs as `fluid_pairs` says.
+    fn compute_partner_forces(
+        &mut self,
+        partners: Option<&PartnerParticles<'_>>,
+        fluid_pairs: crate::partner::FluidPairs<'_>,
+    ) -> Result<(), FluidError> {
+        if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners) {
             crate::partner::partner_forces(
                 &self.params,
                 &self.kernels,
@@ -374,18 +453,10 @@ impl FluidSolver {
                 (self.fluid_set, self.wall_set),
                 partner,
                 input,
+                fluid_pairs,
             )?;
         }
-        let (dt, limit) = self.choose_dt();
-        integrate(&mut self.state, dt, self.velocity_damping);
-        self.time += f64::from(dt);
-        self.steps += 1;
-        self.check_finite()?;
-        Ok(StepReport {
-            dt,
-            limit,
-            time: self.time,
-        })
+        Ok(())
     }
 
     fn choose_dt(&self) -> (f32, StepLimit) {
@@ -405,7 +476,14 @@ impl FluidSolver {
                         best = (dt, limit);
                     }
                 };
-                consider(cfl * d / (self.params.sound_speed + v_max), StepLimit::Cfl);
+                if self.params.solver.is_incompressible() {
+                    // No sound speed: the flow alone limits the step.
+                    if v_max > 0.0 {
+                        consider(cfl * d / v_max, StepLimit::Cfl);
+                    }
+                } else {
+                    consider(cfl * d / (self.params.sound_speed + v_max), StepLimit::Cfl);
+                }
                 if a_max > 0.0 {
                     consider(0.25 * (d / a_max).sqrt(), StepLimit::Force);
                 }
@@ -736,6 +814,32 @@ pub(crate) fn wall_contact_term(r: Vec3, d: f32, volume: f32) -> Vec3 {
     }
 }
 
+/// Per-particle factors of the pair forces, computed once per step after the densities.
+#[derive(Debug, Default)]
+pub(crate) struct PairTerms {
+    /// `p/ρ²` (Pa·m⁶/kg²).
+    pub(crate) pressure_over_density2: Vec<f32>,
+    /// `m/ρ` (m³).
+    pub(crate) volume: Vec<f32>,
+}
+
+impl PairTerms {
+    pub(crate) fn update(&mut self, state: &FluidState) {
+        let n = state.len();
+        self.pressure_over_density2.resize(n, 0.0);
+        self.volume.resize(n, 0.0);
+        self.pressure_over_density2
+            .par_iter_mut()
+            .zip(self.volume.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (p_over, volume))| {
+                let inv_rho = 1.0 / state.densities[i];
+                *p_over = state.pressures[i] * inv_rho * inv_rho;
+                *volume = state.masses[i] * inv_rho;
+            });
+    }
+}
+
 /// The walls as the force pass sees them.
 pub(crate) struct Walls<'a> {
     pub(crate) boundary: &'a Boundary,
@@ -848,6 +952,7 @@ fn density_and_pressure(
 /// the wall pressure (and friction, if `boundary_viscosity > 0`), and gravity, divided by the
 /// density: accelerations. A wall particle acts as mass `ψ_b = ρ0_i V_b` with its own density
 /// and pressure in the same symmetric form as a fluid neighbour.
+#[allow(clippy::too_many_arguments)]
 fn accelerations(
     params: &FluidParams,
     kernels: &Kernels,
@@ -856,6 +961,7 @@ fn accelerations(
     fluid_lists: &NeighborList,
     wall_lists: &NeighborList,
     partners: Option<PartnerView<'_>>,
+    terms: &PairTerms,
 ) {
     let FluidState {
         positions,
@@ -898,13 +1004,22 @@ fn accelerations(
             let pair = |m: f32, rho_j: f32, p_j: f32| pairing.factor(m, rho_j, p_j);
             let mut pressure_sum = Vec3::ZERO;
             let mut viscous_sum = Vec3::ZERO;
+            let (p_over, volume) = (&terms.pressure_over_density2, &terms.volume);
+            let p_over_i = p_over[i];
+            let half_inv_rho = 0.5 * inv_rho;
             for &j in fluid_lists.neighbors(i) {
                 let j = j as usize;
                 let r = x - positions[j];
-                let m_over_rho = masses[j] / densities[j];
-                pressure_sum += spiky.gradient(r) * pair(masses[j], densities[j], pressures[j]);
+                let r2 = r.length_squared();
+                // Symmetric: m_j (p_i/ρ_i² + p_j/ρ_j²); Müller: (m_j/ρ_j)(p_i + p_j)/(2ρ_i).
+                let factor = if muller {
+                    volume[j] * (p + pressures[j]) * half_inv_rho
+                } else {
+                    masses[j] * (p_over_i + p_over[j])
+                };
+                pressure_sum += r * (spiky.gradient_factor_r2(r2) * factor);
                 if mu > 0.0 {
-                    viscous_sum += (velocities[j] - v) * (m_over_rho * viscosity.laplacian(r));
+                    viscous_sum += (velocities[j] - v) * (volume[j] * viscosity.laplacian_r2(r2));
                 }
             }
             // Partner (body) particles: like fluid neighbours, with their own mass, density and

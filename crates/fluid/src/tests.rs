@@ -43,7 +43,7 @@ fn blob_solver_with_reorder(seed: u64, speed: f32, viscosity: f32, reorder: u32)
     FluidSolver::new(params, state, Boundary::empty()).unwrap()
 }
 
-fn momentum_scale(solver: &FluidSolver) -> f64 {
+pub(crate) fn momentum_scale(solver: &FluidSolver) -> f64 {
     let s = solver.state();
     (0..s.len())
         .map(|i| f64::from(s.masses()[i]) * f64::from(s.velocities()[i].length()))

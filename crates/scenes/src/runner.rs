@@ -80,6 +80,10 @@ pub struct Summary {
     pub particle_steps_per_s: f64,
     /// Worker threads.
     pub threads: usize,
+    /// Wall-clock milliseconds per step in each phase of the fluid solver (search, density,
+    /// boundary, forces, pressure_solve, integrate), over the steps of this run or, after a
+    /// resume, of its last leg: where the time goes.
+    pub fluid_phase_ms_per_step: BTreeMap<String, f64>,
     /// Scene-specific metrics.
     #[serde(flatten)]
     pub metrics: BTreeMap<String, Value>,
@@ -748,6 +752,7 @@ fn run_in_pool(
         particle_steps_per_s: fluid_particles as f64 * fluid_of(&sim).steps() as f64
             / wall_time_s.max(1e-9),
         threads: rayon::current_num_threads(),
+        fluid_phase_ms_per_step: phase_ms_per_step(fluid_of(&sim).phase_times()),
         metrics: extra,
     };
     if let Some(sheet) = render::contact_sheet(&pictures, 3) {
@@ -1075,6 +1080,24 @@ fn picture(
 }
 
 /// Every scene has water, so its simulation always holds a fluid.
+/// Milliseconds per step in each phase.
+fn phase_ms_per_step(times: &springsph_fluid::PhaseTimes) -> BTreeMap<String, f64> {
+    let steps = times.steps.max(1) as f64;
+    let mut out: BTreeMap<String, f64> = times
+        .phases()
+        .iter()
+        .map(|(name, t)| (name.to_string(), t.as_secs_f64() * 1e3 / steps))
+        .collect();
+    out.insert("total".into(), times.total().as_secs_f64() * 1e3 / steps);
+    if times.pressure_iterations > 0 {
+        out.insert(
+            "pressure_iterations_per_step".into(),
+            times.pressure_iterations as f64 / steps,
+        );
+    }
+    out
+}
+
 fn fluid_of(sim: &CoupledSimulation) -> &FluidSolver {
     sim.fluid().expect("every scene has water")
 }

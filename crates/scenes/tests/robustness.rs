@@ -45,6 +45,7 @@ fn summary_without_timings(dir: &Path) -> serde_json::Value {
     let map = v.as_object_mut().unwrap();
     map.remove("wall_time_s");
     map.remove("particle_steps_per_s");
+    map.remove("fluid_phase_ms_per_step");
     v
 }
 

@@ -1,0 +1,549 @@
+//! Implicit incompressible SPH (Ihmsen, Cornelis, Solenthaler, Horvath & Teschner 2014,
+//! "Implicit incompressible SPH", IEEE TVCG 20(3)), in the two-pass relaxed-Jacobi form of
+//! Koschier et al.'s SPH tutorial (Eurographics 2019), with walls and body particles as
+//! boundaries (Akinci et al. 2012) that mirror the fluid particle's pressure.
+//!
+//! With `ψ_k` the boundary masses (walls `ρ0_i V_b`, body particles `ρ0 V_b · ρ0/ρ0_b`),
+//! `B_i = Σ_k ψ_k ∇W_ik` and `a^p_i = −Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − 2 (p_i/ρ_i²) B_i`,
+//! each step solves `(A p)_i = s_i` for `p ≥ 0`, where
+//! - `s_i = ρ0_i − ρ_i − Δt [Σ_j m_j (v*_i − v*_j)·∇W_ij + Σ_k ψ_k (v*_i − v_k)·∇W_ik]`
+//!   (the compression the advected velocities `v* = v + Δt a_nonpressure` would bring), and
+//! - `(A p)_i = Δt² [Σ_j m_j (a^p_i − a^p_j)·∇W_ij + a^p_i·B_i]`,
+//!
+//! by `p_i ← max(0, p_i + ω (s_i − (A p)_i) / a_ii)` with the diagonal
+//! `a_ii = −Δt²/ρ_i² [(Σ_j m_j ∇W_ij + B_i)·(Σ_j m_j ∇W_ij + 2 B_i) + m_i Σ_j m_j |∇W_ij|²]`,
+//! warm-started from half the last step's pressure.
+
+use super::{deterministic_sum, integrate, FluidSolver, StepReport};
+use crate::partner::PartnerView;
+use crate::timing::Lap;
+use crate::{FluidError, FluidState, PartnerParticles, PressureSolver};
+use glam::Vec3;
+use rayon::prelude::*;
+use springsph_kernels::{CubicSpline, KernelGradient, KernelLaplacian, SmoothingKernel};
+
+use springsph_neighbors::NeighborList;
+
+/// The cubic spline scaled so that an interior particle of a lattice of spacing `d` sums to
+/// the same density as with poly6 (the kernel the particle masses are calibrated for):
+/// `W = scale · W_cubic`, `∇W = scale · ∇W_cubic`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ScaledCubic {
+    kernel: CubicSpline,
+    scale: f32,
+}
+
+impl ScaledCubic {
+    pub(crate) fn matching(
+        poly6: &springsph_kernels::Poly6,
+        support_radius: f32,
+        spacing: f32,
+    ) -> Result<Self, FluidError> {
+        let kernel = CubicSpline::new(support_radius)?;
+        let reach = (support_radius / spacing).ceil() as i32;
+        let (mut sum_cubic, mut sum_poly6) = (0.0f64, 0.0f64);
+        for i in -reach..=reach {
+            for j in -reach..=reach {
+                for k in -reach..=reach {
+                    let r = Vec3::new(i as f32, j as f32, k as f32) * spacing;
+                    sum_cubic += f64::from(kernel.value(r));
+                    sum_poly6 += f64::from(poly6.value(r));
+                }
+            }
+        }
+        Ok(Self {
+            kernel,
+            scale: (sum_poly6 / sum_cubic) as f32,
+        })
+    }
+
+    #[inline(always)]
+    fn value(&self, r: Vec3) -> f32 {
+        self.scale * self.kernel.value(r)
+    }
+
+    #[inline(always)]
+    fn gradient(&self, r: Vec3) -> Vec3 {
+        self.kernel.gradient(r) * self.scale
+    }
+}
+
+/// Buffers of the IISPH step, reused from step to step.
+#[derive(Debug, Default)]
+pub(crate) struct IisphScratch {
+    /// Advected velocities `v*` (m/s).
+    advected: Vec<Vec3>,
+    /// Source terms `s_i` (kg/m³).
+    source: Vec<f32>,
+    /// Diagonal `a_ii` (kg/m³ per Pa).
+    diagonal: Vec<f32>,
+    /// `B_i = Σ_k ψ_k ∇W_ik` over walls and partners (kg/m⁴).
+    boundary_gradient: Vec<Vec3>,
+    /// Pressure accelerations `a^p` (m/s²).
+    pressure_acceleration: Vec<Vec3>,
+    /// The iterate `p` (Pa).
+    pressure: Vec<f32>,
+    /// Per-particle compression of the last iteration.
+    compression: Vec<f32>,
+    /// Partner masses as IISPH boundaries: `ψ_b ρ0/ρ0_b` (kg).
+    partner_psi: Vec<f32>,
+    /// `∇W_ij` of every fluid pair, aligned with the fluid neighbour list's indices:
+    /// computed once per step, read by every iteration.
+    gradients: Vec<Vec3>,
+    /// `p/ρ²` of the current iterate.
+    pressure_over_density2: Vec<f32>,
+}
+
+/// Fills `out[k]` with `∇W_ij` for each pair `k = (i, j)` of `list` whose query `i` lies in
+/// `queries`, `out` being that range's part of the list's index array. Splits the work by
+/// queries with `rayon::join`, without allocating.
+fn fill_gradients(
+    kernel: &ScaledCubic,
+    positions: &[Vec3],
+    list: &NeighborList,
+    queries: std::ops::Range<usize>,
+    out: &mut [Vec3],
+) {
+    const SEQUENTIAL: usize = 512;
+    let offsets = list.offsets();
+    if queries.len() <= SEQUENTIAL {
+        let base = offsets[queries.start];
+        for i in queries {
+            let x = positions[i];
+            let row = offsets[i] - base..offsets[i + 1] - base;
+            for (g, &j) in out[row].iter_mut().zip(list.neighbors(i)) {
+                *g = kernel.gradient(x - positions[j as usize]);
+            }
+        }
+        return;
+    }
+    let mid = queries.start + queries.len() / 2;
+    let (left, right) = out.split_at_mut(offsets[mid] - offsets[queries.start]);
+    rayon::join(
+        || fill_gradients(kernel, positions, list, queries.start..mid, left),
+        || fill_gradients(kernel, positions, list, mid..queries.end, right),
+    );
+}
+
+/// What one fluid particle sees of the other fluid particles, walls and partners.
+struct Neighborhood<'a> {
+    fluid: &'a NeighborList,
+    walls: &'a NeighborList,
+    /// Partners with their threshold-scaled boundary masses.
+    partners: Option<PartnerView<'a>>,
+    /// Partner masses `ψ_b = ρ0 V_b` before the scaling.
+    partner_unscaled_masses: &'a [f32],
+}
+
+impl FluidSolver {
+    /// The IISPH step, after the neighbour search.
+    pub(super) fn step_iisph(
+        &mut self,
+        partners: Option<PartnerParticles<'_>>,
+        mut lap: Lap,
+    ) -> Result<StepReport, FluidError> {
+        let PressureSolver::Iisph {
+            max_density_error,
+            max_iterations,
+            relaxation,
+        } = self.params.solver
+        else {
+            unreachable!("step_iisph is only called for the IISPH solver")
+        };
+        let n = self.state.len();
+        let mut scratch = std::mem::take(&mut self.iisph);
+        // Partner boundary masses, scaled by their thresholds.
+        let mut partner_psi = std::mem::take(&mut scratch.partner_psi);
+        if let (Some(partner), Some(input)) = (self.partners.as_ref(), partners.as_ref()) {
+            let rest = self.params.rest_density;
+            partner_psi.clear();
+            partner_psi.extend(
+                partner
+                    .masses
+                    .iter()
+                    .zip(input.rest_densities)
+                    .map(|(&psi, &rest_b)| psi * rest / rest_b),
+            );
+        }
+        // Warm start: half the last step's pressure (the state keeps it, reordered).
+        scratch.pressure.clear();
+        scratch
+            .pressure
+            .extend(self.state.pressures.iter().map(|&p| 0.5 * p));
+        let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
+        let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
+        let partner_lists = match &self.partners {
+            Some(p) => Some(self.search.neighbors(self.fluid_set, p.set)?),
+            None => None,
+        };
+        let view = match (partner_lists, partners.as_ref(), self.partners.as_ref()) {
+            (Some(lists), Some(input), Some(partner)) => Some(PartnerView {
+                lists,
+                positions: input.positions,
+                velocities: input.velocities,
+                masses: &partner_psi,
+                densities: &partner.densities,
+                pressures: &partner.pressures,
+            }),
+            _ => None,
+        };
+        let hood = Neighborhood {
+            fluid: fluid_lists,
+            walls: wall_lists,
+            partners: view,
+            partner_unscaled_masses: self.partners.as_ref().map_or(&[], |p| &p.masses),
+        };
+        let ctx = Context {
+            params: &self.params,
+            kernels: &self.kernels,
+            boundary: &self.boundary,
+        };
+        densities(&ctx, &mut self.state, &hood);
+        non_pressure_accelerations(&ctx, &mut self.state, &hood);
+        let (dt, limit) = self.choose_dt();
+        let ctx = Context {
+            params: &self.params,
+            kernels: &self.kernels,
+            boundary: &self.boundary,
+        };
+        setup(&ctx, &self.state, &hood, dt, &mut scratch);
+        lap.lap(&mut self.phase_times.density);
+
+        let mut iterations = 0u32;
+        loop {
+            pressure_accelerations(&ctx, &self.state, &hood, &mut scratch);
+            let error = jacobi_update(&ctx, &self.state, &hood, dt, relaxation, &mut scratch);
+            iterations += 1;
+            if (iterations >= 2 && error <= f64::from(max_density_error))
+                || iterations >= max_iterations.max(2)
+            {
+                break;
+            }
+        }
+        pressure_accelerations(&ctx, &self.state, &hood, &mut scratch);
+        lap.lap(&mut self.phase_times.pressure_solve);
+
+        // Accelerations = non-pressure + pressure; the state keeps the final pressures.
+        self.state
+            .accelerations
+            .par_iter_mut()
+            .zip(scratch.pressure_acceleration.par_iter())
+            .for_each(|(a, ap)| *a += *ap);
+        self.state.pressures.copy_from_slice(&scratch.pressure);
+        lap.lap(&mut self.phase_times.forces);
+
+        // Walls and partners read the solved pressures (outputs, body forces).
+        self.boundary_pressures(partners.as_ref())?;
+        lap.lap(&mut self.phase_times.boundary);
+        self.compute_partner_forces(
+            partners.as_ref(),
+            crate::partner::FluidPairs::Mirrored { psi: &partner_psi },
+        )?;
+        scratch.partner_psi = partner_psi;
+        lap.lap(&mut self.phase_times.forces);
+        integrate(&mut self.state, dt, self.velocity_damping);
+        self.time += f64::from(dt);
+        self.steps += 1;
+        self.iisph = scratch;
+        self.check_finite()?;
+        lap.lap(&mut self.phase_times.integrate);
+        self.phase_times.steps += 1;
+        self.phase_times.pressure_iterations += u64::from(iterations);
+        debug_assert_eq!(self.state.len(), n);
+        Ok(StepReport {
+            dt,
+            limit,
+            time: self.time,
+            pressure_iterations: iterations,
+        })
+    }
+}
+
+/// The solver's fixed parts the passes read.
+struct Context<'a> {
+    params: &'a crate::FluidParams,
+    kernels: &'a super::Kernels,
+    boundary: &'a crate::Boundary,
+}
+
+/// Gravity, viscosity (fluid and partners) and wall friction: written into the state's
+/// accelerations. The WCSPH wall contact force is left out: the pressure solve keeps the fluid
+/// out of the walls, and that stiff explicit spring (`c²/d` scale) is unstable at the steps
+/// IISPH takes (measured: still water in `hydrostatic` moved at up to 0.5 m/s with it at a
+/// 4 ms step, 0.15 m/s without).
+fn non_pressure_accelerations(ctx: &Context<'_>, state: &mut FluidState, hood: &Neighborhood<'_>) {
+    let FluidState {
+        positions,
+        velocities,
+        masses,
+        densities,
+        accelerations,
+        ..
+    } = state;
+    let (positions, velocities, masses, densities) =
+        (&*positions, &*velocities, &*masses, &*densities);
+    let params = ctx.params;
+    let viscosity = ctx.kernels.viscosity;
+    let (mu, mu_wall) = (params.viscosity, params.boundary_viscosity);
+    let (wall_positions, wall_volumes) = (ctx.boundary.positions(), ctx.boundary.volumes());
+    let friction = ctx.boundary.friction_factors();
+    let gravity = params.gravity_vector();
+    let rest = params.rest_density;
+    accelerations
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, acceleration)| {
+            let (x, v) = (positions[i], velocities[i]);
+            let inv_rho = 1.0 / densities[i];
+            let mut viscous = Vec3::ZERO;
+            if mu > 0.0 {
+                for &j in hood.fluid.neighbors(i) {
+                    let j = j as usize;
+                    viscous += (velocities[j] - v)
+                        * (masses[j] / densities[j] * viscosity.laplacian(x - positions[j]));
+                }
+                if let Some(partner) = &hood.partners {
+                    for &b in partner.lists.neighbors(i) {
+                        let b = b as usize;
+                        // The partner's own SPH volume ψ_b/ρ0, unscaled by its threshold.
+                        viscous += (partner.velocities[b] - v)
+                            * (hood.partner_unscaled_masses[b] / rest
+                                * viscosity.laplacian(x - partner.positions[b]));
+                    }
+                }
+            }
+            let mut wall_friction = Vec3::ZERO;
+            if mu_wall > 0.0 {
+                for &b in hood.walls.neighbors(i) {
+                    let b = b as usize;
+                    let r = x - wall_positions[b];
+                    wall_friction -= v * (friction[b] * wall_volumes[b] * viscosity.laplacian(r));
+                }
+            }
+            *acceleration =
+                gravity + viscous * (mu * inv_rho) + wall_friction * (mu_wall * inv_rho);
+        });
+}
+
+/// Densities with the solver's kernel: `ρ_i = Σ_j m_j W_ij` (self included) plus walls
+/// `ρ0_i V_b` and partners `ψ'_b`.
+fn densities(ctx: &Context<'_>, state: &mut FluidState, hood: &Neighborhood<'_>) {
+    let kernel = ctx.kernels.cubic;
+    let w0 = kernel.value(Vec3::ZERO);
+    let (wall_positions, wall_volumes) = (ctx.boundary.positions(), ctx.boundary.volumes());
+    let FluidState {
+        positions,
+        masses,
+        densities,
+        rest_densities,
+        ..
+    } = state;
+    let (positions, masses, rest_densities) = (&*positions, &*masses, &*rest_densities);
+    densities
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, density)| {
+            let x = positions[i];
+            let mut rho = masses[i] * w0;
+            for &j in hood.fluid.neighbors(i) {
+                let j = j as usize;
+                rho += masses[j] * kernel.value(x - positions[j]);
+            }
+            let mut wall = 0.0;
+            for &b in hood.walls.neighbors(i) {
+                let b = b as usize;
+                wall += wall_volumes[b] * kernel.value(x - wall_positions[b]);
+            }
+            rho += rest_densities[i] * wall;
+            if let Some(partner) = &hood.partners {
+                for &b in partner.lists.neighbors(i) {
+                    let b = b as usize;
+                    rho += partner.masses[b] * kernel.value(x - partner.positions[b]);
+                }
+            }
+            *density = rho;
+        });
+}
+
+/// Advected velocities, the fluid pairs' gradients, source terms, boundary gradients and
+/// diagonals.
+fn setup(
+    ctx: &Context<'_>,
+    s: &FluidState,
+    hood: &Neighborhood<'_>,
+    dt: f32,
+    scratch: &mut IisphScratch,
+) {
+    let n = s.len();
+    scratch.advected.resize(n, Vec3::ZERO);
+    scratch
+        .advected
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, v)| *v = s.velocities[i] + s.accelerations[i] * dt);
+    scratch.source.resize(n, 0.0);
+    scratch.diagonal.resize(n, 0.0);
+    scratch.boundary_gradient.resize(n, Vec3::ZERO);
+    scratch.pressure_acceleration.resize(n, Vec3::ZERO);
+    scratch.compression.resize(n, 0.0);
+    scratch.pressure_over_density2.resize(n, 0.0);
+    let kernel = ctx.kernels.cubic;
+    scratch
+        .gradients
+        .resize(hood.fluid.pair_count(), Vec3::ZERO);
+    fill_gradients(
+        &kernel,
+        &s.positions,
+        hood.fluid,
+        0..n,
+        &mut scratch.gradients,
+    );
+    let gradients = &scratch.gradients;
+    let offsets = hood.fluid.offsets();
+    let advected = &scratch.advected;
+    let (wall_positions, wall_volumes) = (ctx.boundary.positions(), ctx.boundary.volumes());
+    scratch
+        .source
+        .par_iter_mut()
+        .zip(scratch.diagonal.par_iter_mut())
+        .zip(scratch.boundary_gradient.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, ((source, diagonal), boundary_gradient))| {
+            let (x, v, m, rho, rest) = (
+                s.positions[i],
+                advected[i],
+                s.masses[i],
+                s.densities[i],
+                s.rest_densities[i],
+            );
+            let mut divergence = 0.0f32;
+            let mut fluid_gradient = Vec3::ZERO;
+            let mut gradient2 = 0.0f32;
+            let row = &gradients[offsets[i]..offsets[i + 1]];
+            for (&j, &grad) in hood.fluid.neighbors(i).iter().zip(row) {
+                let j = j as usize;
+                divergence += s.masses[j] * (v - advected[j]).dot(grad);
+                fluid_gradient += grad * s.masses[j];
+                gradient2 += s.masses[j] * grad.length_squared();
+            }
+            let mut boundary = Vec3::ZERO;
+            for &b in hood.walls.neighbors(i) {
+                let b = b as usize;
+                let psi = rest * wall_volumes[b];
+                let grad = kernel.gradient(x - wall_positions[b]);
+                divergence += psi * v.dot(grad);
+                boundary += grad * psi;
+            }
+            if let Some(partner) = &hood.partners {
+                for &b in partner.lists.neighbors(i) {
+                    let b = b as usize;
+                    let psi = partner.masses[b];
+                    let grad = kernel.gradient(x - partner.positions[b]);
+                    divergence += psi * (v - partner.velocities[b]).dot(grad);
+                    boundary += grad * psi;
+                }
+            }
+            *source = rest - rho - dt * divergence;
+            let inv_rho2 = 1.0 / (rho * rho);
+            *diagonal = -dt
+                * dt
+                * inv_rho2
+                * ((fluid_gradient + boundary).dot(fluid_gradient + 2.0 * boundary)
+                    + m * gradient2);
+            *boundary_gradient = boundary;
+        });
+}
+
+/// `a^p` from the current iterate.
+fn pressure_accelerations(
+    ctx: &Context<'_>,
+    s: &FluidState,
+    hood: &Neighborhood<'_>,
+    scratch: &mut IisphScratch,
+) {
+    let _ = ctx;
+    scratch
+        .pressure_over_density2
+        .par_iter_mut()
+        .zip(scratch.pressure.par_iter())
+        .zip(s.densities.par_iter())
+        .for_each(|((q, &p), &rho)| *q = p / (rho * rho));
+    let (p_over, boundary) = (&scratch.pressure_over_density2, &scratch.boundary_gradient);
+    let (gradients, offsets) = (&scratch.gradients, hood.fluid.offsets());
+    scratch
+        .pressure_acceleration
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, ap)| {
+            let p_over_i = p_over[i];
+            let mut sum = Vec3::ZERO;
+            let row = &gradients[offsets[i]..offsets[i + 1]];
+            for (&j, &grad) in hood.fluid.neighbors(i).iter().zip(row) {
+                let j = j as usize;
+                sum += grad * (s.masses[j] * (p_over_i + p_over[j]));
+            }
+            *ap = -sum - boundary[i] * (2.0 * p_over_i);
+        });
+}
+
+/// One relaxed Jacobi update of the pressures; returns the mean predicted compression
+/// before the update.
+fn jacobi_update(
+    ctx: &Context<'_>,
+    s: &FluidState,
+    hood: &Neighborhood<'_>,
+    dt: f32,
+    relaxation: f32,
+    scratch: &mut IisphScratch,
+) -> f64 {
+    let _ = ctx;
+    let n = s.len();
+    let IisphScratch {
+        source,
+        diagonal,
+        boundary_gradient,
+        pressure_acceleration,
+        pressure,
+        compression,
+        gradients,
+        ..
+    } = scratch;
+    let (gradients, offsets) = (&*gradients, hood.fluid.offsets());
+    let (source, diagonal, boundary, ap) = (
+        &*source,
+        &*diagonal,
+        &*boundary_gradient,
+        &*pressure_acceleration,
+    );
+    let dt2 = dt * dt;
+    pressure
+        .par_iter_mut()
+        .zip(compression.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (p, error))| {
+            let mut product = ap[i].dot(boundary[i]);
+            let row = &gradients[offsets[i]..offsets[i + 1]];
+            for (&j, &grad) in hood.fluid.neighbors(i).iter().zip(row) {
+                let j = j as usize;
+                product += s.masses[j] * (ap[i] - ap[j]).dot(grad);
+            }
+            let residual = source[i] - dt2 * product;
+            *error = (-residual).max(0.0) / s.rest_densities[i];
+            let a = diagonal[i];
+            *p = if a < 0.0 {
+                let next = *p + relaxation * residual / a;
+                if next.is_finite() {
+                    next.max(0.0)
+                } else {
+                    0.0
+                }
+            } else {
+                0.0
+            };
+        });
+    if n == 0 {
+        0.0
+    } else {
+        deterministic_sum(n, |i| f64::from(compression[i])) / n as f64
+    }
+}
