@@ -91,6 +91,7 @@ pub mod plots;
 pub mod render;
 mod runner;
 mod scene;
+pub mod sweep;
 pub mod validate;
 pub mod validation;
 

@@ -57,6 +57,27 @@ enum Command {
         /// A run's output folder.
         dir: PathBuf,
     },
+    /// Speed against error: run dam-break, hydrostatic and membrane at several resolutions
+    /// with each pressure solver and time-step policy, and write speed-vs-error.{csv,md} and
+    /// plots (about five minutes on two cores).
+    Bench {
+        /// Output folder [default: out/bench].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads [default: one per core].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Simulate every run for SECONDS instead of its scene's duration (a quick look; the
+        /// errors then mean less).
+        #[arg(long, value_name = "SECONDS")]
+        time: Option<f64>,
+        /// Only the runs of this scene (repeatable).
+        #[arg(long = "scene", value_name = "NAME")]
+        scenes: Vec<String>,
+        /// Replace earlier runs in the output folder.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 #[derive(clap::Args)]
@@ -117,6 +138,25 @@ fn load(name: &str, overrides: &[String]) -> Result<Scene, SceneError> {
         scene = scene.with_override(o)?;
     }
     Ok(scene)
+}
+
+/// The CPU model (from /proc/cpuinfo where there is one), the core count and the threads used.
+fn machine_description(threads: Option<usize>) -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|text| {
+            text.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!(
+        "{model}, {cores} cores, {} threads, springsph {}",
+        threads.unwrap_or(cores),
+        env!("CARGO_PKG_VERSION")
+    )
 }
 
 fn main() -> ExitCode {
@@ -294,6 +334,64 @@ fn real_main() -> Result<(), SceneError> {
                     "{} plots (PNG and SVG) in {}",
                     written.len() / 2,
                     dir.join("plots").display()
+                );
+            }
+        }
+        Command::Bench {
+            out,
+            threads,
+            time,
+            scenes,
+            force,
+        } => {
+            let mut cases = springsph_scenes::sweep::default_cases();
+            if !scenes.is_empty() {
+                for name in &scenes {
+                    if !cases.iter().any(|c| c.scene == name.as_str()) {
+                        return Err(SceneError::Invalid(format!(
+                            "the sweep has no scene `{name}` (it runs dam-break, hydrostatic, membrane)"
+                        )));
+                    }
+                }
+                cases.retain(|c| scenes.iter().any(|s| s == c.scene));
+            }
+            let options = RunOptions {
+                out_dir: out.unwrap_or_else(|| PathBuf::from("out").join("bench")),
+                threads,
+                force,
+                checkpoint_every: None,
+            };
+            let count = cases.len();
+            let rows = springsph_scenes::sweep::sweep(&cases, time, &options, &mut |k, p| {
+                report(&bar, &format!("run {}/{count} ", k + 1), p)
+            });
+            bar.finish_and_clear();
+            let rows = rows?;
+            let command = std::env::args()
+                .skip(1)
+                .fold(String::from("springsph"), |acc, a| acc + " " + &a);
+            let files = springsph_scenes::sweep::write_report(
+                &rows,
+                &options.out_dir,
+                &command,
+                &machine_description(threads),
+            )?;
+            if !quiet {
+                print!(
+                    "{}",
+                    springsph_scenes::sweep::to_markdown(
+                        &rows,
+                        &command,
+                        &machine_description(threads)
+                    )
+                );
+                println!(
+                    "written: {}",
+                    files
+                        .iter()
+                        .map(|f| f.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 );
             }
         }

@@ -162,11 +162,11 @@ impl MetricsTable {
 }
 
 /// Series of `(x, y)` points with a legend.
-struct Series {
-    legend: String,
-    points: Vec<(f64, f64)>,
+pub(crate) struct Series {
+    pub(crate) legend: String,
+    pub(crate) points: Vec<(f64, f64)>,
     /// Drawn as markers (experiments) instead of a line.
-    markers: bool,
+    pub(crate) markers: bool,
 }
 
 /// Writes `DIR/plots/NAME.png` and `.svg` for every plot the table has columns for, from the
@@ -265,7 +265,7 @@ pub fn plot_runs(
 }
 
 /// Draws one plot as PNG and SVG.
-fn draw_both(
+pub(crate) fn draw_both(
     dir: &Path,
     stem: &str,
     title: &str,

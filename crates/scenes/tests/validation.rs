@@ -227,3 +227,63 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
     let crossed = m["max_penetrated_fluid_particles"].as_u64().unwrap();
     assert!(crossed <= 25, "{crossed} fluid particles crossed the bell");
 }
+
+const IISPH: &str = "fluid.solver={ iisph = { max_density_error = 0.001, max_iterations = 100, relaxation = 0.5 } }";
+const IISPH_STEP: &str =
+    "fluid.time_step={ adaptive = { cfl = 0.4, min_dt = 1e-6, max_dt = 0.004 } }";
+
+fn iisph_run(scene: &str, extra: &[&str]) -> serde_json::Map<String, serde_json::Value> {
+    let mut scene = builtin(scene).unwrap();
+    for o in [
+        "output.frames=false",
+        "output.render.pictures=0",
+        IISPH,
+        IISPH_STEP,
+    ]
+    .iter()
+    .chain(extra)
+    {
+        scene = scene.with_override(o).unwrap();
+    }
+    let out = temp_out(&format!("iisph-{}", scene.name));
+    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    serde_json::to_value(&summary)
+        .unwrap()
+        .as_object()
+        .unwrap()
+        .clone()
+}
+
+#[test]
+fn iisph_dam_break_front_follows_the_experiments() {
+    // Measured 2026-12-15: front RMS 0.051 (WCSPH 0.048) in about a fifth of the steps.
+    let m = iisph_run("dam-break", &[]);
+    let rms = m["front_rms_error"].as_f64().unwrap();
+    assert!(rms <= 0.08, "front RMS error {rms}");
+    assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
+    assert!(
+        m["fluid_phase_ms_per_step"]["pressure_iterations_per_step"]
+            .as_f64()
+            .unwrap()
+            >= 2.0
+    );
+    assert!(m["mean_density_error"].as_f64().unwrap() < 0.003);
+}
+
+#[test]
+fn iisph_hydrostatic_pressure_is_near_rho_g_h() {
+    // Mirrored-pressure walls read high at the floor: measured +8.6 % (WCSPH +1.4 %).
+    let m = iisph_run("hydrostatic", &[]);
+    let error = m["bottom_pressure_error"].as_f64().unwrap();
+    assert!(error.abs() <= 0.15, "bottom pressure off by {error}");
+    assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
+}
+
+#[test]
+fn iisph_membrane_holds_the_fluid() {
+    let m = iisph_run("membrane", &["body.stiffness=5"]);
+    assert_eq!(m["max_penetrated_fluid_particles"].as_u64(), Some(0));
+    assert!(m["max_body_stretch"].as_f64().unwrap() > 1.5);
+    assert!(m["min_length_ratio_density"].as_f64().unwrap() < 0.9);
+}
