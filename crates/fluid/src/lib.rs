@@ -8,7 +8,12 @@
 //!   state equation (eq. 4, or Tait), symmetric spiky pressure force (eq. 5), viscosity by the
 //!   viscosity-kernel Laplacian, gravity, symplectic Euler, with a CFL/force/viscosity time step
 //!   or a fixed one. One parallel pass per quantity over the CSR neighbour lists; no atomics and
-//!   no allocation per step (buffers are reused).
+//!   no allocation per step (buffers are reused). [`FluidSolver::phase_times`] is its own
+//!   profile (time per phase).
+//! - [`PressureSolver::Iisph`]: implicit incompressible SPH (Ihmsen et al. 2014) instead of the
+//!   state equation, at steps limited by the flow speed rather than the sound speed; each
+//!   particle's own rest density is its target, and body particles' thresholds scale their
+//!   boundary mass.
 //!
 //! Determinism: every per-particle quantity is a gather over its ascending neighbour list, and
 //! the only reductions that feed back into the state (max speed, max acceleration for the time

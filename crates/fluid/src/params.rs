@@ -89,6 +89,28 @@ pub enum PressureSolver {
 
 impl PressureSolver {
     /// IISPH at a 0.1 % mean density error, at most 100 iterations, ω = 0.5.
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use springsph_fluid::*;
+    ///
+    /// let mut params = FluidParams::water(0.02);
+    /// params.solver = PressureSolver::iisph();
+    /// params.time_step = TimeStepPolicy::Fixed { dt: 0.004 }; // 20× the WCSPH step here
+    /// let d = params.particle_spacing;
+    /// let block = sampling::block(Vec3::ZERO, Vec3::new(0.1, 0.1, 0.1), d)?;
+    /// let mass = sampling::lattice_mass(&params)?;
+    /// let fluid = FluidState::new(block, mass, params.rest_density)?;
+    /// let walls = sampling::box_tank(Vec3::ZERO, Vec3::new(0.1, 0.2, 0.1), d, 2, false)?;
+    /// let boundary = Boundary::with_volume(walls, mass / params.rest_density)?;
+    /// let mut solver = FluidSolver::new(params, fluid, boundary)?;
+    /// for _ in 0..25 {
+    ///     let report = solver.step()?;
+    ///     assert!(report.pressure_iterations >= 2);
+    /// }
+    /// assert!(solver.diagnostics().mean_density_error < 0.005);
+    /// # Ok::<(), FluidError>(())
+    /// ```
     pub fn iisph() -> Self {
         Self::Iisph {
             max_density_error: 0.001,

@@ -251,6 +251,7 @@ pub struct Scene {
 pub fn builtin_names() -> &'static [&'static str] {
     &[
         "box-drop",
+        "box-drop-iisph",
         "dam-break",
         "falling-box",
         "hydrostatic",
@@ -276,6 +277,7 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
 fn builtin_without_pictures(name: &str) -> Result<Scene, SceneError> {
     match name {
         "box-drop" => Ok(box_drop()),
+        "box-drop-iisph" => Ok(box_drop_iisph()),
         "dam-break" => Ok(dam_break()),
         "hydrostatic" => Ok(hydrostatic()),
         "membrane" => Ok(membrane()),
@@ -299,6 +301,25 @@ pub fn load_scene(name_or_path: &str) -> Result<Scene, SceneError> {
     }
     let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
     Scene::from_toml(&text, &path.display().to_string())
+}
+
+/// `box-drop` with the incompressible solver, as the speed comparison asks: IISPH at a 0.05 %
+/// mean density error, fixed dt = 4 ms (SPlisHSPlasH's DFSPH takes 56–73 ms a step here).
+fn box_drop_iisph() -> Scene {
+    let mut scene = box_drop();
+    scene.name = "box-drop-iisph".into();
+    scene.description =
+        "box-drop with the incompressible solver (IISPH, 0.05 % mean density error), dt = 4 ms"
+            .into();
+    scene.fluid.solver = springsph_fluid::PressureSolver::Iisph {
+        max_density_error: 0.0005,
+        max_iterations: 100,
+        relaxation: 0.5,
+    };
+    scene.fluid.time_step = springsph_fluid::TimeStepPolicy::Fixed { dt: 0.004 };
+    // Not applied by IISPH (see `PressureSolver::Iisph`); zero says so in the file.
+    scene.fluid.wall_contact_stiffness = 0.0;
+    scene
 }
 
 /// The reference scene for speed comparisons with other SPH implementations (SPlisHSPlasH's

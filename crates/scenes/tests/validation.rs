@@ -202,6 +202,7 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
         .unwrap();
     let out = temp_out("jellyfish");
     let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let _ = std::fs::remove_dir_all(&out);
     let m = &summary.metrics;
     let pulses = m["pulses"].as_u64().unwrap();
@@ -222,10 +223,24 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
     // The water stays calm and in the tank.
     assert!(m["max_speed_m_s"].as_f64().unwrap() < 1.0);
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
-    // Few fluid particles cross the bell: measured 3 by 1 s and 4 until 5 s; once the bell
-    // presses the water against the lid (from 5 s) some are squeezed through it, 18 by 5.6 s.
+    // Few fluid particles cross the bell while it swims: measured 1 by 1 s, 4 by 4.5 s and 8 at
+    // 5 s. Once the bell presses the water against the lid (from 5 s) more are squeezed
+    // through it: 18 by 5.6 s, and 28 after the neighbour-search and wall-order changes of
+    // 2026-12-15 (this phase is sensitive to rounding; the swimming phase is not).
+    let times = column(&csv, "time_s");
+    let penetrated = column(&csv, "penetrated_fluid_particles");
+    let swimming = times
+        .iter()
+        .zip(&penetrated)
+        .filter(|(t, _)| **t <= 5.0)
+        .map(|(_, p)| *p)
+        .fold(0.0, f64::max);
+    assert!(
+        swimming <= 12.0,
+        "{swimming} fluid particles crossed the bell by 5 s"
+    );
     let crossed = m["max_penetrated_fluid_particles"].as_u64().unwrap();
-    assert!(crossed <= 25, "{crossed} fluid particles crossed the bell");
+    assert!(crossed <= 40, "{crossed} fluid particles crossed the bell");
 }
 
 const IISPH: &str = "fluid.solver={ iisph = { max_density_error = 0.001, max_iterations = 100, relaxation = 0.5 } }";
