@@ -1,5 +1,6 @@
 //! Neighbour-list build + query on jittered lattices (spacing h/2, ~33 neighbours each), stored
-//! in cell order as a simulation keeps them, with and without the spring-aware pair filter.
+//! in cell order as a simulation keeps them, with and without the spring-aware pair filter;
+//! every update rebins (the points move by an ulp between updates).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
@@ -32,14 +33,24 @@ fn neighbors(c: &mut Criterion) {
     for side in [22usize, 47, 100] {
         let (points, springs) = cell_ordered(side);
         let n = points.len();
+        // Updates alternate between the points and a copy with one point moved by an ulp, as
+        // a moving set: the search keeps the bins of a set whose points did not move at all.
+        let mut nudged = points.clone();
+        nudged[n / 2].x = f32::from_bits(nudged[n / 2].x.to_bits() + 1);
+        let sets = [points.clone(), nudged];
+        let mut turn = 0usize;
+        let mut next = move || {
+            turn ^= 1;
+            turn
+        };
         group.throughput(Throughput::Elements(n as u64));
         {
             // The grid build alone (counting sort, no neighbour lists).
             let mut search = NeighborSearch::new(RADIUS).unwrap();
             search.add_set();
             search.update(&[&points]).unwrap();
-            group.bench_with_input(BenchmarkId::new("grid-only", n), &points, |b, points| {
-                b.iter(|| search.update(&[points]).unwrap())
+            group.bench_with_input(BenchmarkId::new("grid-only", n), &sets, |b, sets| {
+                b.iter(|| search.update(&[&sets[next()]]).unwrap())
             });
         }
         for filtered in [false, true] {
@@ -57,8 +68,8 @@ fn neighbors(c: &mut Criterion) {
             } else {
                 "no-filter"
             };
-            group.bench_with_input(BenchmarkId::new(label, n), &points, |b, points| {
-                b.iter(|| search.update(&[points]).unwrap())
+            group.bench_with_input(BenchmarkId::new(label, n), &sets, |b, sets| {
+                b.iter(|| search.update(&[&sets[next()]]).unwrap())
             });
         }
     }

@@ -4,10 +4,13 @@ use crate::{distance2, first_non_finite, SearchError};
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// Cells per search radius along an axis in dense mode: cells of half a radius make the
-/// candidate volume around a query (the cells the search sphere can reach) about half of what
-/// one-radius cells give, for 25 contiguous rows instead of 9.
-const CELLS_PER_RADIUS: i64 = 2;
+/// Cells per search radius along an axis. One: cells a radius wide, up to 9 rows of 3 cells
+/// per query. The code takes any value: with 2 (half-radius cells, up to 25 rows of 5, about
+/// half the candidates) the neighbour bench was 2–12 % faster, but whole steps were slower
+/// (box-drop's full second 13.1 against 10.6 ms a step, the whole coupled step bench
+/// 13.8/58.8/266 against 11.5/48.5/241 ms at 10k/100k/500k, 2 threads, 2026-12-15): more rows
+/// and sparser cells cost more than the candidates saved once the fluid is disordered.
+const CELLS_PER_RADIUS: i64 = 1;
 
 /// Cell edge = radius × (1 + this) / [`CELLS_PER_RADIUS`]. The margin absorbs the rounding of
 /// the cell assignment, so a pair closer than the radius in `f32` arithmetic always lies within

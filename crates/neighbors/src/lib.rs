@@ -1,12 +1,12 @@
 //! Uniform-grid bucket neighbour search for springsph, with the paper's spring-aware pair filter.
 //!
-//! Several point sets (fluid, body, wall, …) share one grid of cubic cells of edge ≈ half the
+//! Several point sets (fluid, body, wall, …) share one grid of cubic cells of edge ≈ the
 //! search radius `h`. Each update bins every set's particles into cells by a counting sort (no
 //! hash map in the hot path; a set whose points did not move, such as walls, keeps its bins),
 //! then, for every enabled (query set, target set) pair, writes a [`NeighborList`] in CSR form
 //! (offsets + indices): for each query particle, the indices of the target particles strictly
 //! closer than `h` (`|r_i − r_j|² < h²`, computed in `f32`), in ascending order. A query scans
-//! the up to 25 rows of cells its search sphere reaches, trimmed per row, computed once per
+//! the up to 9 rows of cells its search sphere reaches, trimmed per row, computed once per
 //! query point for all its target sets; where two distinct sets search each other, the later
 //! set's list is the transpose of the earlier one's (the same pairs, no second search). A particle is never its own neighbour. Results depend only on the input, not
 //! on the rayon thread count: they are bit-identical for any number of threads.

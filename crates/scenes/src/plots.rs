@@ -312,12 +312,17 @@ fn padded_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
-const COLORS: [RGBColor; 5] = [
+const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
 
 fn draw<DB: DrawingBackend>(
@@ -372,11 +377,17 @@ fn draw<DB: DrawingBackend>(
             .label_font((FONT, 15))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(if series.iter().any(|s| s.markers) {
-                SeriesLabelPosition::UpperLeft
-            } else {
-                SeriesLabelPosition::UpperRight
-            })
+            .position(
+                // Scatter plots (speed against error) crowd the left; a curve with experiment
+                // markers (the dam-break front) rises to the right.
+                if series.iter().all(|s| s.markers) {
+                    SeriesLabelPosition::UpperRight
+                } else if series.iter().any(|s| s.markers) {
+                    SeriesLabelPosition::UpperLeft
+                } else {
+                    SeriesLabelPosition::UpperRight
+                },
+            )
             .draw()?;
     }
     Ok(())

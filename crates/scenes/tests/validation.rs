@@ -29,8 +29,11 @@ fn hydrostatic_bottom_pressure_matches_rho_g_h() {
     let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
     let m = &summary.metrics;
     let get = |k: &str| m[k].as_f64().unwrap();
+    // Measured +2.0 % (2026-12-12), +1.4 % and +3.0 % (2026-12-15, with the neighbour lists
+    // summed in two different orders): the settled column's time mean moves by about a
+    // percent with rounding, so the bound leaves that margin.
     let error = get("bottom_pressure_error");
-    assert!(error.abs() <= 0.03, "bottom pressure off by {error}");
+    assert!(error.abs() <= 0.04, "bottom pressure off by {error}");
     assert!(
         get("max_density_error") <= 0.01,
         "{}",
