@@ -252,14 +252,9 @@ const IISPH_STEP: &str =
 
 fn iisph_run(scene: &str, extra: &[&str]) -> serde_json::Map<String, serde_json::Value> {
     let mut scene = builtin(scene).unwrap();
-    for o in [
-        "output.frames=false",
-        "output.render.pictures=0",
-        IISPH,
-        IISPH_STEP,
-    ]
-    .iter()
-    .chain(extra)
+    for o in ["output.frames=false", "output.render.pictures=0", IISPH]
+        .iter()
+        .chain(extra)
     {
         scene = scene.with_override(o).unwrap();
     }
@@ -275,8 +270,8 @@ fn iisph_run(scene: &str, extra: &[&str]) -> serde_json::Map<String, serde_json:
 
 #[test]
 fn iisph_dam_break_front_follows_the_experiments() {
-    // Measured 2026-12-15: front RMS 0.051 (WCSPH 0.048) in about a fifth of the steps.
-    let m = iisph_run("dam-break", &[]);
+    // Measured 2026-12-15: front RMS 0.056 (WCSPH 0.045) in about a twentieth of the steps.
+    let m = iisph_run("dam-break", &[IISPH_STEP]);
     let rms = m["front_rms_error"].as_f64().unwrap();
     assert!(rms <= 0.08, "front RMS error {rms}");
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
@@ -292,7 +287,7 @@ fn iisph_dam_break_front_follows_the_experiments() {
 #[test]
 fn iisph_hydrostatic_pressure_is_near_rho_g_h() {
     // Mirrored-pressure walls read high at the floor: measured +8.6 % (WCSPH +1.4 %).
-    let m = iisph_run("hydrostatic", &[]);
+    let m = iisph_run("hydrostatic", &[IISPH_STEP]);
     let error = m["bottom_pressure_error"].as_f64().unwrap();
     assert!(error.abs() <= 0.15, "bottom pressure off by {error}");
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
@@ -300,8 +295,13 @@ fn iisph_hydrostatic_pressure_is_near_rho_g_h() {
 
 #[test]
 fn iisph_membrane_holds_the_fluid() {
+    // At the scene's own step (at most 1 ms): measured max stretch 2.73, 0 through. The body's
+    // coupling, not the fluid, limits the step here: at up to 2 ms the membrane stretched to
+    // 3.74 and at up to 4 ms to 5.3 with fluid at 7 m/s and a particle through it.
     let m = iisph_run("membrane", &["body.stiffness=5"]);
     assert_eq!(m["max_penetrated_fluid_particles"].as_u64(), Some(0));
-    assert!(m["max_body_stretch"].as_f64().unwrap() > 1.5);
+    let stretch = m["max_body_stretch"].as_f64().unwrap();
+    assert!(stretch > 1.5 && stretch < 3.2, "max stretch {stretch}");
+    assert!(m["max_speed_m_s"].as_f64().unwrap() < 0.5);
     assert!(m["min_length_ratio_density"].as_f64().unwrap() < 0.9);
 }
