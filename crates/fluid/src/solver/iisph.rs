@@ -150,7 +150,6 @@ impl FluidSolver {
         else {
             unreachable!("step_iisph is only called for the IISPH solver")
         };
-        let n = self.state.len();
         let mut scratch = std::mem::take(&mut self.iisph);
         // Partner boundary masses, scaled by their thresholds.
         let mut partner_psi = std::mem::take(&mut scratch.partner_psi);
@@ -201,18 +200,13 @@ impl FluidSolver {
         densities(&ctx, &mut self.state, &hood);
         non_pressure_accelerations(&ctx, &mut self.state, &hood);
         let (dt, limit) = self.choose_dt();
-        let ctx = Context {
-            params: &self.params,
-            kernels: &self.kernels,
-            boundary: &self.boundary,
-        };
         setup(&ctx, &self.state, &hood, dt, &mut scratch);
         lap.lap(&mut self.phase_times.density);
 
         let mut iterations = 0u32;
         loop {
-            pressure_accelerations(&ctx, &self.state, &hood, &mut scratch);
-            let error = jacobi_update(&ctx, &self.state, &hood, dt, relaxation, &mut scratch);
+            pressure_accelerations(&self.state, &hood, &mut scratch);
+            let error = jacobi_update(&self.state, &hood, dt, relaxation, &mut scratch);
             iterations += 1;
             if (iterations >= 2 && error <= f64::from(max_density_error))
                 || iterations >= max_iterations.max(2)
@@ -220,7 +214,7 @@ impl FluidSolver {
                 break;
             }
         }
-        pressure_accelerations(&ctx, &self.state, &hood, &mut scratch);
+        pressure_accelerations(&self.state, &hood, &mut scratch);
         lap.lap(&mut self.phase_times.pressure_solve);
 
         // Accelerations = non-pressure + pressure; the state keeps the final pressures.
@@ -249,7 +243,6 @@ impl FluidSolver {
         lap.lap(&mut self.phase_times.integrate);
         self.phase_times.steps += 1;
         self.phase_times.pressure_iterations += u64::from(iterations);
-        debug_assert_eq!(self.state.len(), n);
         Ok(StepReport {
             dt,
             limit,
@@ -455,13 +448,7 @@ fn setup(
 }
 
 /// `a^p` from the current iterate.
-fn pressure_accelerations(
-    ctx: &Context<'_>,
-    s: &FluidState,
-    hood: &Neighborhood<'_>,
-    scratch: &mut IisphScratch,
-) {
-    let _ = ctx;
+fn pressure_accelerations(s: &FluidState, hood: &Neighborhood<'_>, scratch: &mut IisphScratch) {
     scratch
         .pressure_over_density2
         .par_iter_mut()
@@ -489,14 +476,12 @@ fn pressure_accelerations(
 /// One relaxed Jacobi update of the pressures; returns the mean predicted compression
 /// before the update.
 fn jacobi_update(
-    ctx: &Context<'_>,
     s: &FluidState,
     hood: &Neighborhood<'_>,
     dt: f32,
     relaxation: f32,
     scratch: &mut IisphScratch,
 ) -> f64 {
-    let _ = ctx;
     let n = s.len();
     let IisphScratch {
         source,
