@@ -165,9 +165,28 @@ pub struct FluidParams {
     pub time_step: TimeStepPolicy,
     /// Reorder particles into grid-cell order every this many steps (0: never).
     pub reorder_interval: u32,
+    /// Verlet skin of the neighbour search, as a fraction of the support radius (0: off).
+    /// With a skin `s·h`, the grid is scanned for pairs closer than `(1 + s)·h` only after
+    /// some particle has moved about `s·h/2`; the steps between filter those candidates. The
+    /// neighbour lists, and so the results, are the same as with no skin (bar the cell order
+    /// of the periodic reorder, which then reflects the last scan); only the time changes.
+    /// The default 0.1 was fastest on `box-drop` (WCSPH, 0.5 ms steps): 3.0 ms of search a
+    /// step against 6.3 ms without, 3.8 at 0.05 and 3.2-3.5 at 0.2-0.3. Long steps (IISPH at
+    /// 4 ms) move particles past it every step or two, and 0 is then faster.
+    /// Must be 0 or in `[0.001, 1]`.
+    #[cfg_attr(feature = "serde", serde(default = "default_search_skin"))]
+    pub search_skin: f32,
     /// The pressure solver (WCSPH unless set).
     #[cfg_attr(feature = "serde", serde(default))]
     pub solver: PressureSolver,
+}
+
+/// The default [`FluidParams::search_skin`], a fraction of the support radius.
+pub const DEFAULT_SEARCH_SKIN: f32 = 0.1;
+
+#[cfg(feature = "serde")]
+fn default_search_skin() -> f32 {
+    DEFAULT_SEARCH_SKIN
 }
 
 impl FluidParams {
@@ -193,6 +212,7 @@ impl FluidParams {
                 max_dt: 1e-3,
             },
             reorder_interval: 32,
+            search_skin: DEFAULT_SEARCH_SKIN,
             solver: PressureSolver::Wcsph,
         }
     }
@@ -226,6 +246,13 @@ impl FluidParams {
         check_non_negative("viscosity", self.viscosity)?;
         check_non_negative("boundary_viscosity", self.boundary_viscosity)?;
         check_non_negative("wall_contact_stiffness", self.wall_contact_stiffness)?;
+        if !(self.search_skin == 0.0 || (0.001..=1.0).contains(&self.search_skin)) {
+            return Err(FluidError::InvalidParameter {
+                name: "search_skin",
+                value: f64::from(self.search_skin),
+                rule: "must be 0 (off) or in [0.001, 1] (a fraction of support_radius)",
+            });
+        }
         if !self.gravity.iter().all(|g| g.is_finite()) {
             return Err(FluidError::InvalidParameter {
                 name: "gravity",

@@ -4,7 +4,7 @@ use crate::{
     deterministic_sum, Boundary, EquationOfState, FluidError, FluidParams, FluidState,
     PressureForce, TimeStepPolicy,
 };
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec3, Vec4};
 use rayon::prelude::*;
 use springsph_kernels::{
     KernelGradient, KernelLaplacian, Poly6, SmoothingKernel, Spiky, Viscosity,
@@ -166,6 +166,7 @@ impl FluidSolver {
             .collect();
         search.disable_search(wall_set, wall_set)?;
         search.enable_search(wall_set, &[fluid_set])?;
+        search.set_skin(params.search_skin * h)?;
         let n_walls = boundary.len();
         Ok(Self {
             params,
@@ -333,9 +334,15 @@ impl FluidSolver {
         let mut lap = Lap::start();
         let interval = u64::from(self.params.reorder_interval);
         if interval > 0 && self.steps > 0 && self.steps % interval == 0 {
-            let perm = self.search.cell_order(self.fluid_set)?;
+            // From the positions alone: the search's own binning is as old as its last grid
+            // scan, which a skin makes depend on the run's history (a resumed run would differ).
+            let perm = springsph_neighbors::cell_order_of(
+                &self.state.positions,
+                self.search.scan_radius(),
+            )?;
             self.state.permute(&perm)?;
         }
+        let rebuilds_before = self.search.counts().rebuilds;
         match self.partners.as_ref().map(|p| p.set) {
             Some(_) => self.search.update(&[
                 &self.state.positions,
@@ -351,6 +358,7 @@ impl FluidSolver {
         if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
             partner.set_masses(input.volumes, self.params.rest_density);
         }
+        self.phase_times.search_rebuilds += self.search.counts().rebuilds - rebuilds_before;
         lap.lap(&mut self.phase_times.search);
         if self.params.solver.is_incompressible() {
             return self.step_iisph(partners, lap);
@@ -927,15 +935,15 @@ fn density_and_pressure(
         .for_each(|(i, (density, p))| {
             let x = positions[i];
             let mut rho = masses[i] * w0;
-            for &j in fluid_lists.neighbors(i) {
-                let j = j as usize;
-                rho += masses[j] * poly6.value(x - positions[j]);
-            }
-            let mut wall = 0.0;
-            for &b in wall_lists.neighbors(i) {
-                let b = b as usize;
-                wall += wall_volumes[b] * poly6.value(x - wall_positions[b]);
-            }
+            rho = add_poly6_terms(rho, &poly6, x, fluid_lists.neighbors(i), positions, masses);
+            let wall = add_poly6_terms(
+                0.0,
+                &poly6,
+                x,
+                wall_lists.neighbors(i),
+                wall_positions,
+                wall_volumes,
+            );
             rho += rest_densities[i] * wall;
             if let Some(partner) = &partners {
                 for &b in partner.lists.neighbors(i) {
@@ -946,6 +954,33 @@ fn density_and_pressure(
             *density = rho;
             *p = pressure(params, rho, rest_densities[i]);
         });
+}
+
+/// `sum + Σ_j weights_j W_poly6(x − positions_j)` over `neighbors`, added in list order; four
+/// pairs at a time, bit-for-bit the one-pair loop.
+#[inline(always)]
+fn add_poly6_terms(
+    mut sum: f32,
+    poly6: &Poly6,
+    x: Vec3,
+    neighbors: &[u32],
+    positions: &[Vec3],
+    weights: &[f32],
+) -> f32 {
+    let (quads, rest) = neighbors.split_at(neighbors.len() & !3);
+    for quad in quads.chunks_exact(4) {
+        let j = [quad[0], quad[1], quad[2], quad[3]].map(|j| j as usize);
+        let [rx, ry, rz] = separations4(x, positions, j);
+        let terms = gather4(j, |j| weights[j]) * poly6.value_r2_x4(rx * rx + ry * ry + rz * rz);
+        for term in terms.to_array() {
+            sum += term;
+        }
+    }
+    for &j in rest {
+        let j = j as usize;
+        sum += weights[j] * poly6.value(x - positions[j]);
+    }
+    sum
 }
 
 /// Paper eq. 5 (symmetric pressure force with the spiky gradient), the Müller viscosity force,
@@ -1007,11 +1042,38 @@ fn accelerations(
             let (p_over, volume) = (&terms.pressure_over_density2, &terms.volume);
             let p_over_i = p_over[i];
             let half_inv_rho = 0.5 * inv_rho;
-            for &j in fluid_lists.neighbors(i) {
+            // Symmetric: m_j (p_i/ρ_i² + p_j/ρ_j²); Müller: (m_j/ρ_j)(p_i + p_j)/(2ρ_i).
+            let row = fluid_lists.neighbors(i);
+            let (quads, rest) = row.split_at(row.len() & !3);
+            // Four pairs at a time (the kernels' four-lane forms), summed lane by lane in
+            // list order: bit-for-bit the one-pair loop below, in less time.
+            for quad in quads.chunks_exact(4) {
+                let j = [quad[0], quad[1], quad[2], quad[3]].map(|j| j as usize);
+                let [rx, ry, rz] = separations4(x, positions, j);
+                let r2 = rx * rx + ry * ry + rz * rz;
+                let factor = if muller {
+                    gather4(j, |j| volume[j])
+                        * (Vec4::splat(p) + gather4(j, |j| pressures[j]))
+                        * Vec4::splat(half_inv_rho)
+                } else {
+                    gather4(j, |j| masses[j]) * (Vec4::splat(p_over_i) + gather4(j, |j| p_over[j]))
+                };
+                let g = spiky.gradient_factor_r2_x4(r2) * factor;
+                add_lanes(&mut pressure_sum, rx * g, ry * g, rz * g);
+                if mu > 0.0 {
+                    let w = gather4(j, |j| volume[j]) * viscosity.laplacian_r2_x4(r2);
+                    add_lanes(
+                        &mut viscous_sum,
+                        (gather4(j, |j| velocities[j].x) - Vec4::splat(v.x)) * w,
+                        (gather4(j, |j| velocities[j].y) - Vec4::splat(v.y)) * w,
+                        (gather4(j, |j| velocities[j].z) - Vec4::splat(v.z)) * w,
+                    );
+                }
+            }
+            for &j in rest {
                 let j = j as usize;
                 let r = x - positions[j];
                 let r2 = r.length_squared();
-                // Symmetric: m_j (p_i/ρ_i² + p_j/ρ_j²); Müller: (m_j/ρ_j)(p_i + p_j)/(2ρ_i).
                 let factor = if muller {
                     volume[j] * (p + pressures[j]) * half_inv_rho
                 } else {
@@ -1057,6 +1119,31 @@ fn accelerations(
                 + viscous_sum * (mu * inv_rho)
                 + wall_friction * (mu_wall * inv_rho);
         });
+}
+
+/// `f` of four neighbours, one per lane.
+#[inline(always)]
+fn gather4(j: [usize; 4], f: impl Fn(usize) -> f32) -> Vec4 {
+    Vec4::new(f(j[0]), f(j[1]), f(j[2]), f(j[3]))
+}
+
+/// `x − positions[j]` of four neighbours, by component (x, y, z), one pair per lane.
+#[inline(always)]
+fn separations4(x: Vec3, positions: &[Vec3], j: [usize; 4]) -> [Vec4; 3] {
+    [
+        Vec4::splat(x.x) - gather4(j, |j| positions[j].x),
+        Vec4::splat(x.y) - gather4(j, |j| positions[j].y),
+        Vec4::splat(x.z) - gather4(j, |j| positions[j].z),
+    ]
+}
+
+/// Adds four pairs' terms, lane 0 first, to `sum`: the order a one-pair loop adds them in.
+#[inline(always)]
+fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {
+    let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
+    for k in 0..4 {
+        *sum += Vec3::new(x[k], y[k], z[k]);
+    }
 }
 
 /// Symplectic Euler: `v += a dt`, then `x += v dt`.

@@ -25,6 +25,9 @@ pub struct PhaseTimes {
     pub steps: u64,
     /// Pressure iterations of the incompressible solver, summed over the steps.
     pub pressure_iterations: u64,
+    /// Steps whose neighbour search scanned the grid (all of them without a search skin;
+    /// with one, the others only filtered the skin's candidates).
+    pub search_rebuilds: u64,
 }
 
 impl PhaseTimes {

@@ -1,6 +1,7 @@
 //! The three kernels of Müller, Charypar & Gross 2003 (paper.md, "Kernels in 3D").
 
 use crate::{checked_support, KernelError, KernelGradient, KernelLaplacian, SmoothingKernel};
+use glam::Vec4;
 use std::f64::consts::PI;
 
 /// `W_poly6(r) = 315/(64 π h⁹) (h² − r²)³`: density summation (paper eq. 3).
@@ -204,5 +205,47 @@ impl KernelLaplacian for Viscosity {
         } else {
             0.0
         }
+    }
+}
+
+/// Lane-wise correctly rounded square root (as `f32::sqrt`); the optimiser turns it into
+/// one `sqrtps` on x86-64.
+#[inline(always)]
+fn sqrt4(x: Vec4) -> Vec4 {
+    Vec4::from_array(x.to_array().map(f32::sqrt))
+}
+
+/// Four pairs at a time, for the neighbour loops: each lane is bit-for-bit the scalar
+/// function of the same `r²` (the same operations in the same order; SSE2 `sqrtps`/`divps` round
+/// like their scalar forms), so a loop may batch its pairs without changing its results.
+impl Poly6 {
+    /// [`SmoothingKernel::value_r2`] of four squared distances.
+    #[inline(always)]
+    pub fn value_r2_x4(&self, r2: Vec4) -> Vec4 {
+        let x = Vec4::splat(self.h2) - r2;
+        let w = Vec4::splat(self.value_coeff) * (x * x * x);
+        Vec4::select(r2.cmplt(Vec4::splat(self.h2)), w, Vec4::ZERO)
+    }
+}
+
+impl Spiky {
+    /// [`KernelGradient::gradient_factor_r2`] of four squared distances.
+    #[inline(always)]
+    pub fn gradient_factor_r2_x4(&self, r2: Vec4) -> Vec4 {
+        let r = sqrt4(r2.max(Vec4::ZERO));
+        let x = Vec4::splat(self.h) - r;
+        let g = Vec4::splat(self.gradient_coeff) * (x * x) / r;
+        let inside = r2.cmplt(Vec4::splat(self.h2)) & r2.cmpgt(Vec4::ZERO);
+        Vec4::select(inside, g, Vec4::ZERO)
+    }
+}
+
+impl Viscosity {
+    /// [`KernelLaplacian::laplacian_r2`] of four squared distances.
+    #[inline(always)]
+    pub fn laplacian_r2_x4(&self, r2: Vec4) -> Vec4 {
+        let x = (Vec4::splat(self.h) - sqrt4(r2.max(Vec4::ZERO))).max(Vec4::ZERO);
+        let l = Vec4::splat(self.laplacian_coeff) * x;
+        Vec4::select(r2.cmplt(Vec4::splat(self.h2)), l, Vec4::ZERO)
     }
 }

@@ -222,6 +222,38 @@ proptest! {
             prop_assert_eq!(o.to_bits(), poly6.laplacian_r2(*x).to_bits());
         }
     }
+
+    /// The four-lane forms equal the scalar ones bit for bit, at 0, at the support radius
+    /// and in between.
+    #[test]
+    fn four_lane_forms_match_scalar_forms(
+        h in support(),
+        fracs in proptest::collection::vec(
+            prop_oneof![3 => 0.0f32..1.5, 1 => Just(0.0f32), 1 => Just(1.0f32)],
+            4,
+        ),
+    ) {
+        let poly6 = Poly6::new(h).unwrap();
+        let spiky = Spiky::new(h).unwrap();
+        let viscosity = Viscosity::new(h).unwrap();
+        let r2: Vec<f32> = fracs.iter().map(|f| (f * h) * (f * h)).collect();
+        let lanes = glam::Vec4::from_slice(&r2);
+        let batches = [
+            poly6.value_r2_x4(lanes),
+            spiky.gradient_factor_r2_x4(lanes),
+            viscosity.laplacian_r2_x4(lanes),
+        ];
+        for (lane, &x) in r2.iter().enumerate() {
+            let scalars = [
+                poly6.value_r2(x),
+                spiky.gradient_factor_r2(x),
+                viscosity.laplacian_r2(x),
+            ];
+            for (batch, scalar) in batches.iter().zip(scalars) {
+                prop_assert_eq!(batch.to_array()[lane].to_bits(), scalar.to_bits());
+            }
+        }
+    }
 }
 
 #[test]

@@ -29,7 +29,8 @@ const SKIP_THRESHOLD2: f32 = {
 /// Largest number of cells along an axis (2⁵²): cell coordinates stay exact in `f64`.
 const MAX_CELLS_PER_AXIS: f64 = 4_503_599_627_370_496.0;
 
-/// The shared cell geometry of one update: origin at the bounding box's minimum corner.
+/// The shared cell geometry of one update: cells on a lattice through the world origin,
+/// covering the bounding box.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct GridGeometry {
     origin: [f64; 3],
@@ -77,18 +78,29 @@ impl GridGeometry {
         let cell = f64::from(radius) * (1.0 + CELL_MARGIN) / CELLS_PER_RADIUS as f64;
         let inv_cell = 1.0 / cell;
         let mut dims = [1i64; 3];
+        let mut origin = [0.0f64; 3];
         let mut total: Option<u64> = Some(1);
         for k in 0..3 {
             let extent = f64::from(hi[k]) - f64::from(lo[k]);
-            let cells = (extent * inv_cell).floor() + 1.0;
-            if cells >= MAX_CELLS_PER_AXIS {
+            if (extent * inv_cell).floor() + 2.0 >= MAX_CELLS_PER_AXIS {
                 return Err(SearchError::DomainTooLarge { extent, radius });
             }
+            if (f64::from(lo[k]) * inv_cell).abs() >= MAX_CELLS_PER_AXIS {
+                return Err(SearchError::DomainTooLarge {
+                    extent: f64::from(lo[k]).abs(),
+                    radius,
+                });
+            }
+            // The origin snapped down to a whole number of cells: cell faces then lie on one
+            // fixed lattice, whatever the bounding box, so point sets binned at different
+            // times (or by `cell_order_of`) share them.
+            origin[k] = ((f64::from(lo[k]) * inv_cell).floor() * cell).min(f64::from(lo[k]));
+            let cells = ((f64::from(hi[k]) - origin[k]) * inv_cell).floor() + 1.0;
             dims[k] = cells as i64;
             total = total.and_then(|t| t.checked_mul(dims[k] as u64));
         }
         Ok(Self {
-            origin: [f64::from(lo.x), f64::from(lo.y), f64::from(lo.z)],
+            origin,
             inv_cell,
             dims,
             total_cells: total,

@@ -95,6 +95,14 @@ pub enum SearchError {
         /// Number of slices given.
         found: usize,
     },
+    /// The Verlet skin must be 0 or finite and at least 10⁻³ of the radius.
+    #[error("search skin must be 0 or finite and >= 1e-3 x the radius {radius} m, got {skin}")]
+    InvalidSkin {
+        /// The skin asked for (m).
+        skin: f32,
+        /// The search radius (m).
+        radius: f32,
+    },
     /// A set id that this search did not hand out.
     #[error("unknown point set {0}")]
     UnknownSet(usize),
@@ -134,8 +142,9 @@ pub enum SearchError {
     /// More particles in one set than 32-bit indices can address.
     #[error("a point set holds {0} particles; at most {max} are supported", max = u32::MAX)]
     TooManyParticles(usize),
-    /// The cloud spans more than 2⁵² cells along an axis: the radius is too small for the extent.
-    #[error("the point cloud spans {extent} m, more than 2^52 cells of {radius} m")]
+    /// The cloud spans, or lies, more than 2⁵² cells from the world origin along an axis: the
+    /// radius is too small for the extent.
+    #[error("the point cloud reaches {extent} m, more than 2^52 cells of {radius} m")]
     DomainTooLarge {
         /// Largest extent of the bounding box (m).
         extent: f64,
@@ -200,6 +209,26 @@ pub struct NeighborSearch {
     chunks: Vec<ChunkSet>,
     /// Scratch: the targets one query set searches directly in an update.
     direct: Vec<usize>,
+    /// Verlet skin (m): extra search distance of the reused candidate lists; 0 disables them.
+    skin: f32,
+    /// `candidates[query * n_sets + target]`: pairs closer than `radius + skin` at the last
+    /// rebuild, for directly searched pairs (skin > 0 only).
+    candidates: Vec<NeighborList>,
+    /// Each set's positions at the last rebuild of the candidates.
+    reference: Vec<Vec<Vec3>>,
+    /// Whether `candidates` and `reference` describe the current sets, searches and filters.
+    candidates_valid: bool,
+    /// Updates and candidate rebuilds so far.
+    counts: SearchCounts,
+}
+
+/// How many updates a [`NeighborSearch`] has done, and how many of them rebuilt the grid.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SearchCounts {
+    /// Calls of [`NeighborSearch::update`] that succeeded.
+    pub updates: u64,
+    /// Updates that binned the points and scanned the grid; without a skin, every update.
+    pub rebuilds: u64,
 }
 
 impl NeighborSearch {
@@ -217,7 +246,51 @@ impl NeighborSearch {
             geometry: GridGeometry::default(),
             chunks: Vec::new(),
             direct: Vec::new(),
+            skin: 0.0,
+            candidates: Vec::new(),
+            reference: Vec::new(),
+            candidates_valid: false,
+            counts: SearchCounts::default(),
         })
+    }
+
+    /// Sets the Verlet skin (m): with `skin > 0`, an update scans the grid for pairs closer
+    /// than `radius + skin` only when some particle has moved more than about half the skin
+    /// since the last such scan, and otherwise filters those candidates by the current
+    /// distances. The lists are exactly those of a search without a skin (the same pairs in
+    /// the same order); only the cost changes: fewer grid scans, each with more candidates,
+    /// plus a filter pass per update. [`cell_order`](Self::cell_order) then reflects the
+    /// binning of the last scan. `0` (the default) scans on every update.
+    ///
+    /// Fails unless `skin` is 0 or finite and at least 10⁻³ of the radius.
+    pub fn set_skin(&mut self, skin: f32) -> Result<(), SearchError> {
+        if !(skin == 0.0 || (skin.is_finite() && skin >= 1e-3 * self.radius)) {
+            return Err(SearchError::InvalidSkin {
+                skin,
+                radius: self.radius,
+            });
+        }
+        self.skin = skin;
+        self.candidates_valid = false;
+        self.updated = false;
+        Ok(())
+    }
+
+    /// The radius a grid scan searches: the radius plus the skin (m). Sorting a set by
+    /// [`cell_order_of`] with it matches the scans' cells, so their lists come out ascending
+    /// without sorting.
+    pub fn scan_radius(&self) -> f32 {
+        self.radius + self.skin
+    }
+
+    /// The Verlet skin in metres (0 when disabled).
+    pub fn skin(&self) -> f32 {
+        self.skin
+    }
+
+    /// Updates and grid rebuilds done so far.
+    pub fn counts(&self) -> SearchCounts {
+        self.counts
     }
 
     /// The search radius in metres.
@@ -241,8 +314,11 @@ impl NeighborSearch {
         }
         self.searches = searches;
         self.lists = lists;
+        self.candidates = (0..new * new).map(|_| NeighborList::default()).collect();
+        self.reference.push(Vec::new());
         self.sets.push(PointSet::default());
         self.updated = false;
+        self.candidates_valid = false;
         SetId(old)
     }
 
@@ -270,6 +346,7 @@ impl NeighborSearch {
             self.searches[query.0 * n + t.0] = true;
         }
         self.updated = false;
+        self.candidates_valid = false;
         Ok(())
     }
 
@@ -279,6 +356,8 @@ impl NeighborSearch {
         self.check_set(target)?;
         let n = self.sets.len();
         self.searches[query.0 * n + target.0] = false;
+        // Which lists are transposes may change, and with it which need candidates.
+        self.candidates_valid = false;
         Ok(())
     }
 
@@ -292,6 +371,7 @@ impl NeighborSearch {
         self.check_set(set)?;
         self.sets[set.0].filter = filter;
         self.updated = false;
+        self.candidates_valid = false;
         Ok(())
     }
 
@@ -325,7 +405,63 @@ impl NeighborSearch {
             }
         }
         self.updated = false;
-        let geometry = GridGeometry::enclosing(positions, self.radius)?;
+        if self.skin == 0.0 {
+            self.scan_grid(positions, self.radius, false)?;
+        } else {
+            // A non-finite position counts as an infinite move, so the scan, which checks
+            // every position, reports it.
+            if !self.candidates_valid || self.moved_beyond_skin(positions) {
+                self.candidates_valid = false;
+                self.scan_grid(positions, self.scan_radius(), true)?;
+                // Transposed pairs get transposed candidates, filtered in parallel below like
+                // the others (the distance test is symmetric, so the lists are the same).
+                for (q, query) in positions.iter().enumerate() {
+                    for t in 0..n_sets {
+                        if self.searches[q * n_sets + t] && self.transposed(q, t) {
+                            let mut list = std::mem::take(&mut self.candidates[q * n_sets + t]);
+                            list.transpose_from(&self.candidates[t * n_sets + q], query.len());
+                            self.candidates[q * n_sets + t] = list;
+                        }
+                    }
+                }
+                for (reference, p) in self.reference.iter_mut().zip(positions) {
+                    reference.clear();
+                    reference.extend_from_slice(p);
+                }
+                self.candidates_valid = true;
+            }
+            for q in 0..n_sets {
+                for t in 0..n_sets {
+                    if self.searches[q * n_sets + t] {
+                        self.filter_candidates(q, t, positions[q], positions[t]);
+                    }
+                }
+            }
+        }
+        for (q, query) in positions.iter().enumerate() {
+            for t in 0..n_sets {
+                if self.skin == 0.0 && self.searches[q * n_sets + t] && self.transposed(q, t) {
+                    let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
+                    list.transpose_from(&self.lists[t * n_sets + q], query.len());
+                    self.lists[q * n_sets + t] = list;
+                }
+            }
+        }
+        self.updated = true;
+        self.counts.updates += 1;
+        Ok(())
+    }
+
+    /// Bins every set and searches every directly searched pair within `radius`, writing the
+    /// lists (or, with `into_candidates`, the skin's candidate lists).
+    fn scan_grid(
+        &mut self,
+        positions: &[&[Vec3]],
+        radius: f32,
+        into_candidates: bool,
+    ) -> Result<(), SearchError> {
+        let n_sets = self.sets.len();
+        let geometry = GridGeometry::enclosing(positions, radius)?;
         let same_cells = geometry.same_cells(&self.geometry);
         self.geometry = geometry;
         for (set, p) in self.sets.iter_mut().zip(positions) {
@@ -343,21 +479,77 @@ impl NeighborSearch {
                 (0..n_sets).filter(|&t| self.searches[q * n_sets + t] && !self.transposed(q, t)),
             );
             if !direct.is_empty() {
-                self.query_set(q, &direct, query);
+                self.query_set(q, &direct, query, into_candidates);
             }
         }
         self.direct = direct;
-        for (q, query) in positions.iter().enumerate() {
-            for t in 0..n_sets {
-                if self.searches[q * n_sets + t] && self.transposed(q, t) {
-                    let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
-                    list.transpose_from(&self.lists[t * n_sets + q], query.len());
-                    self.lists[q * n_sets + t] = list;
-                }
+        self.counts.rebuilds += 1;
+        Ok(())
+    }
+
+    /// True when a set changed size, or when the two largest moves of any particles since the
+    /// last rebuild (over all sets) add up to the skin, less 10⁻⁴ of `radius + skin` so that
+    /// the `f32` rounding of the distance tests can never lose a pair. Otherwise no pair can
+    /// have closed in by more than that sum, so every pair now closer than the radius was
+    /// closer than `radius + skin` at the last rebuild.
+    fn moved_beyond_skin(&self, positions: &[&[Vec3]]) -> bool {
+        let budget = self.skin - 1e-4 * (self.radius + self.skin);
+        let mut top = Top2::default();
+        for (p, reference) in positions.iter().zip(&self.reference) {
+            if p.len() != reference.len() {
+                return true;
+            }
+            let set_top = p
+                .par_iter()
+                .zip(reference.par_iter())
+                .fold(Top2::default, |top, (&a, &b)| top.with(distance2(a, b)))
+                .reduce(Top2::default, Top2::merge);
+            top = top.merge(set_top);
+        }
+        top.first.sqrt() + top.second.sqrt() >= budget
+    }
+
+    /// `lists[q → t]` = the candidates of `q → t` closer than the radius now, in their order.
+    fn filter_candidates(&mut self, q: usize, t: usize, query: &[Vec3], target: &[Vec3]) {
+        let n_sets = self.sets.len();
+        let n_chunks = query.len().div_ceil(CHUNK);
+        if self.chunks.len() < n_chunks {
+            self.chunks.resize_with(n_chunks, ChunkSet::default);
+        }
+        for chunk in &mut self.chunks[..n_chunks] {
+            if chunk.buffers.is_empty() {
+                chunk.buffers.push(ChunkBuffer::default());
             }
         }
-        self.updated = true;
-        Ok(())
+        let radius2 = self.radius * self.radius;
+        let candidates = &self.candidates[q * n_sets + t];
+        self.chunks[..n_chunks]
+            .par_iter_mut()
+            .zip(query.par_chunks(CHUNK))
+            .enumerate()
+            .for_each(|(c, (chunk, points))| {
+                let buffer = &mut chunk.buffers[0];
+                buffer.counts.clear();
+                let first = c * CHUNK;
+                let offsets = candidates.offsets();
+                let span = offsets[first]..offsets[first + points.len()];
+                if buffer.indices.len() < span.len() {
+                    buffer.indices.resize(span.len(), 0);
+                }
+                let mut write = 0;
+                for (k, &p) in points.iter().enumerate() {
+                    let start = write;
+                    for &j in candidates.neighbors(first + k) {
+                        buffer.indices[write] = j;
+                        write += usize::from(distance2(p, target[j as usize]) < radius2);
+                    }
+                    buffer.counts.push((write - start) as u32);
+                }
+                buffer.used = write;
+            });
+        let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
+        list.assemble(&self.chunks[..n_chunks], 0, query.len());
+        self.lists[q * n_sets + t] = list;
     }
 
     /// Whether the `query` → `target` list is the transpose of `target` → `query` rather than
@@ -371,7 +563,7 @@ impl NeighborSearch {
 
     /// Searches each of `targets` for every particle of set `q`, computing the reachable
     /// cells of each query point once for all targets.
-    fn query_set(&mut self, q: usize, targets: &[usize], query: &[Vec3]) {
+    fn query_set(&mut self, q: usize, targets: &[usize], query: &[Vec3], into_candidates: bool) {
         let n_chunks = query.len().div_ceil(CHUNK);
         if self.chunks.len() < n_chunks {
             self.chunks.resize_with(n_chunks, ChunkSet::default);
@@ -435,10 +627,13 @@ impl NeighborSearch {
                 }
             });
         let n_sets = self.sets.len();
+        let lists = if into_candidates {
+            &mut self.candidates
+        } else {
+            &mut self.lists
+        };
         for (slot, &t) in targets.iter().enumerate() {
-            let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
-            list.assemble(&self.chunks[..n_chunks], slot, query.len());
-            self.lists[q * n_sets + t] = list;
+            lists[q * n_sets + t].assemble(&self.chunks[..n_chunks], slot, query.len());
         }
     }
 
@@ -459,7 +654,9 @@ impl NeighborSearch {
 
     /// The permutation that puts `set` into the grid's cell order as of the last update
     /// (x fastest, then y, then z; hashed buckets for sparse clouds). Apply it to every SoA array
-    /// of the set, then call [`update`](Self::update) again.
+    /// of the set, then call [`update`](Self::update) again. With a skin, this is the binning of
+    /// the last grid scan, which depends on when the scans happened; [`cell_order_of`] depends
+    /// on the positions alone.
     pub fn cell_order(&self, set: SetId) -> Result<Permutation, SearchError> {
         self.check_set(set)?;
         if !self.updated {
@@ -469,6 +666,59 @@ impl NeighborSearch {
             });
         }
         Permutation::from_new_to_old(self.sets[set.0].table.sorted_indices().to_vec())
+    }
+}
+
+/// The permutation (new → old) that puts `positions` into the cell order of a grid of cells
+/// about `radius` wide over their own bounding box: x fastest, then y, then z (hashed buckets
+/// for sparse clouds), stable within a cell. It depends on the positions alone, not on any
+/// search's history, so a run that reorders by it stays reproducible whatever its searches
+/// reused (see [`NeighborSearch::set_skin`]).
+///
+/// Fails on a bad radius, non-finite positions or an extent too large for the radius.
+pub fn cell_order_of(positions: &[Vec3], radius: f32) -> Result<Permutation, SearchError> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(SearchError::InvalidRadius(radius));
+    }
+    if positions.len() > u32::MAX as usize {
+        return Err(SearchError::TooManyParticles(positions.len()));
+    }
+    let geometry = GridGeometry::enclosing(&[positions], radius)?;
+    let mut table = BucketTable::default();
+    table.rebuild(&geometry, positions);
+    Permutation::from_new_to_old(table.sorted_indices().to_vec())
+}
+
+/// The two largest squared moves seen (0 when fewer). Order-independent, so a parallel
+/// reduction gives the same result for any split.
+#[derive(Debug, Clone, Copy, Default)]
+struct Top2 {
+    first: f32,
+    second: f32,
+}
+
+impl Top2 {
+    #[inline]
+    fn with(self, value: f32) -> Self {
+        // A NaN (never: positions are checked finite first) would count as a large move.
+        let value = if value.is_nan() { f32::INFINITY } else { value };
+        if value > self.first {
+            Self {
+                first: value,
+                second: self.first,
+            }
+        } else if value > self.second {
+            Self {
+                first: self.first,
+                second: value,
+            }
+        } else {
+            self
+        }
+    }
+
+    fn merge(self, other: Self) -> Self {
+        self.with(other.first).with(other.second)
     }
 }
 

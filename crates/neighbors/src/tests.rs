@@ -130,6 +130,113 @@ proptest! {
         check(&search, [&moved, &nudged])?;
     }
 
+    /// With a Verlet skin, every update's lists equal those of a search without one (and the
+    /// oracle's), through small moves that reuse the candidates, a jump past the skin that must
+    /// rebuild them, a permutation of the particles, and a changed pair filter.
+    #[test]
+    fn skin_lists_equal_lists_without_a_skin(
+        fluid in cloud(250, 1.0, 0.1),
+        body in cloud(80, 1.0, 0.1),
+        wall in cloud(120, 1.0, 0.1),
+        skin_fraction in 0.02f32..0.6,
+        moves in proptest::collection::vec((-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0), 1..6),
+        seed in 0u64..1000,
+    ) {
+        let radius = 0.1;
+        let skin = skin_fraction * radius;
+        let make = |skin: f32| {
+            let mut search = NeighborSearch::new(radius).unwrap();
+            search.set_skin(skin).unwrap();
+            let ids = [search.add_set(), search.add_set(), search.add_set()];
+            search.enable_search(ids[0], &ids).unwrap();
+            search.enable_search(ids[1], &ids[..2]).unwrap();
+            search.enable_search(ids[2], &ids[..1]).unwrap();
+            search.set_pair_filter(ids[1], random_filter(body.len(), seed)).unwrap();
+            (search, ids)
+        };
+        let (mut with_skin, ids) = make(skin);
+        let (mut without, _) = make(0.0);
+        let mut sets = [fluid.clone(), body.clone(), wall.clone()];
+        let step = |sets: &[Vec<Vec3>; 3],
+                        with_skin: &mut NeighborSearch,
+                        without: &mut NeighborSearch|
+         -> Result<(), TestCaseError> {
+            let slices = [&sets[0][..], &sets[1][..], &sets[2][..]];
+            with_skin.update(&slices).unwrap();
+            without.update(&slices).unwrap();
+            for (q, t) in [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (2, 0)] {
+                let a = with_skin.neighbors(ids[q], ids[t]).unwrap();
+                let b = without.neighbors(ids[q], ids[t]).unwrap();
+                prop_assert_eq!(a, b, "sets ({}, {})", q, t);
+            }
+            let filter = with_skin.pair_filter(ids[1]).unwrap().cloned();
+            let expected = brute_force(&sets[1], &sets[1], radius, true, filter.as_ref()).unwrap();
+            prop_assert_eq!(with_skin.neighbors(ids[1], ids[1]).unwrap(), &expected);
+            Ok(())
+        };
+        step(&sets, &mut with_skin, &mut without)?;
+        for (k, &(ax, ay, az)) in moves.iter().enumerate() {
+            // Mostly moves within a quarter of the skin, which keep the candidates; every
+            // third move reaches up to three skins.
+            // Each particle moves its own pseudo-random way, so that some pairs close in
+            // head-on, the case the rebuild threshold exists for.
+            let scale = if k % 3 == 2 { 3.0 * skin } else { 0.3 * skin };
+            let (moving, _) = sets.split_at_mut(2);
+            let (f, b) = moving.split_at_mut(1);
+            for (i, p) in f[0].iter_mut().chain(b[0].iter_mut()).enumerate() {
+                let mut state = (seed ^ ((i as u64) << 20) ^ ((k as u64) << 40))
+                    .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                let mut unit = || {
+                    state ^= state >> 29;
+                    state = state.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                    (state >> 40) as f32 / (1u64 << 23) as f32 - 1.0
+                };
+                let direction = Vec3::new(unit() * ax, unit() * ay, unit() * az);
+                *p += scale * direction;
+            }
+            step(&sets, &mut with_skin, &mut without)?;
+        }
+        // A permutation of the fluid (a cell-order reorder) must not go unnoticed.
+        sets[0].reverse();
+        step(&sets, &mut with_skin, &mut without)?;
+        // Neither may a new pair filter.
+        with_skin.set_pair_filter(ids[1], random_filter(sets[1].len(), seed + 1)).unwrap();
+        without.set_pair_filter(ids[1], random_filter(sets[1].len(), seed + 1)).unwrap();
+        step(&sets, &mut with_skin, &mut without)?;
+        let counts = with_skin.counts();
+        prop_assert_eq!(counts.updates, moves.len() as u64 + 3);
+        prop_assert!(counts.rebuilds >= 1 && counts.rebuilds <= counts.updates);
+    }
+
+    /// Two particles that start just beyond the radius and close in head-on, in uneven steps:
+    /// the rebuild must come before they are within the radius, whatever their start.
+    #[test]
+    fn skin_never_misses_a_pair_closing_head_on(
+        gap_in_skins in 0.5f32..2.0,
+        direction in (-1.0f32..1.0, -1.0f32..1.0, 0.1f32..1.0),
+        steps in proptest::collection::vec((0.0f32..0.2, 0.0f32..0.2), 4..16),
+    ) {
+        let (radius, skin) = (0.1f32, 0.02f32);
+        let axis = Vec3::new(direction.0, direction.1, direction.2).normalize();
+        let mut search = NeighborSearch::new(radius).unwrap();
+        search.set_skin(skin).unwrap();
+        let a = search.add_set();
+        search.enable_search(a, &[a]).unwrap();
+        // A bystander far away keeps the grid from depending on the pair alone.
+        let mut points = vec![
+            Vec3::splat(0.3),
+            Vec3::splat(0.3) + axis * (radius + gap_in_skins * skin),
+            Vec3::splat(2.0),
+        ];
+        for &(first, second) in &steps {
+            search.update(&[&points]).unwrap();
+            let expected = brute_force(&points, &points, radius, true, None).unwrap();
+            prop_assert_eq!(search.neighbors(a, a).unwrap(), &expected);
+            points[0] += axis * (first * skin);
+            points[1] -= axis * (second * skin);
+        }
+    }
+
     #[test]
     fn grid_matches_brute_force_sparse_huge_box(
         points in proptest::collection::vec(
@@ -189,6 +296,8 @@ proptest! {
         search.update(&[&points]).unwrap();
         let before = search.neighbors(s, s).unwrap().clone();
         let perm = search.cell_order(s).unwrap();
+        // With one set, the search's grid is the set's own: the history-free order agrees.
+        prop_assert_eq!(&cell_order_of(&points, 0.1).unwrap(), &perm);
         let mut reordered = points.clone();
         let mut ids: Vec<u32> = (0..points.len() as u32).collect();
         perm.apply_all(&mut [&mut reordered, &mut ids]).unwrap();
@@ -284,6 +393,73 @@ fn bad_arguments_are_errors() {
     let mut ok = vec![1.0f32, 2.0];
     assert!(p.apply_all(&mut [&mut ok, &mut short]).is_err());
     assert_eq!(ok, vec![1.0, 2.0], "nothing changed on error");
+}
+
+/// Moves whose two largest add up to less than the skin reuse the candidate lists; once they
+/// reach it, the grid is scanned again.
+#[test]
+fn small_moves_reuse_the_skin_candidates_and_large_ones_rebuild() {
+    let radius = 0.1;
+    let mut search = NeighborSearch::new(radius).unwrap();
+    search.set_skin(0.02).unwrap();
+    let a = search.add_set();
+    search.enable_search(a, &[a]).unwrap();
+    let mut points: Vec<Vec3> = (0..1000)
+        .map(|i| Vec3::new((i % 10) as f32, ((i / 10) % 10) as f32, (i / 100) as f32) * 0.05)
+        .collect();
+    let check = |search: &NeighborSearch, points: &[Vec3], rebuilds: u64| {
+        let expected = brute_force(points, points, radius, true, None).unwrap();
+        assert_eq!(search.neighbors(a, a).unwrap(), &expected);
+        assert_eq!(search.counts().rebuilds, rebuilds);
+    };
+    search.update(&[&points]).unwrap();
+    check(&search, &points, 1);
+    // Everything moves 8 mm: 16 mm for the two largest, under the 20 mm skin.
+    for _ in 0..4 {
+        for p in &mut points {
+            p.x += 0.002;
+        }
+        search.update(&[&points]).unwrap();
+        check(&search, &points, 1);
+    }
+    // One particle 8.7 mm from its reference: 16.7 mm, still under.
+    points[17].y += 0.0035;
+    search.update(&[&points]).unwrap();
+    check(&search, &points, 1);
+    // 12.4 mm: 20.4 mm, a rebuild.
+    points[17].y += 0.006;
+    search.update(&[&points]).unwrap();
+    check(&search, &points, 2);
+    assert_eq!(search.counts().updates, 7);
+}
+
+#[test]
+fn bad_skins_are_errors_and_a_nan_position_is_caught_between_rebuilds() {
+    let mut search = NeighborSearch::new(0.1).unwrap();
+    for bad in [-0.01, f32::NAN, f32::INFINITY, 1e-5] {
+        assert!(matches!(
+            search.set_skin(bad),
+            Err(SearchError::InvalidSkin { .. })
+        ));
+    }
+    search.set_skin(0.01).unwrap();
+    let a = search.add_set();
+    search.enable_search(a, &[a]).unwrap();
+    let mut points = vec![Vec3::ZERO, Vec3::X * 0.05];
+    search.update(&[&points]).unwrap();
+    points[1].y = f32::NAN;
+    assert!(matches!(
+        search.update(&[&points]),
+        Err(SearchError::NonFinitePosition {
+            set: 0,
+            index: 1,
+            ..
+        })
+    ));
+    assert!(
+        search.neighbors(a, a).is_err(),
+        "no stale lists after a failed update"
+    );
 }
 
 #[test]

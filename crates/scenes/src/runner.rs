@@ -1089,6 +1089,10 @@ fn phase_ms_per_step(times: &springsph_fluid::PhaseTimes) -> BTreeMap<String, f6
         .map(|(name, t)| (name.to_string(), t.as_secs_f64() * 1e3 / steps))
         .collect();
     out.insert("total".into(), times.total().as_secs_f64() * 1e3 / steps);
+    out.insert(
+        "search_rebuilds_per_step".into(),
+        times.search_rebuilds as f64 / steps,
+    );
     if times.pressure_iterations > 0 {
         out.insert(
             "pressure_iterations_per_step".into(),

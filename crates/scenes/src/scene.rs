@@ -319,6 +319,9 @@ fn box_drop_iisph() -> Scene {
     scene.fluid.time_step = springsph_fluid::TimeStepPolicy::Fixed { dt: 0.004 };
     // Not applied by IISPH (see `PressureSolver::Iisph`); zero says so in the file.
     scene.fluid.wall_contact_stiffness = 0.0;
+    // 4 ms steps move particles past a useful skin every step or two: measured over 0.25 s,
+    // 6.8 ms of search a step without one, 7.3-7.7 ms with 0.1-0.5 h.
+    scene.fluid.search_skin = 0.0;
     scene
 }
 
