@@ -396,10 +396,12 @@ impl FluidSolver {
         self.compute_partner_forces(partners.as_ref(), crate::partner::FluidPairs::Wcsph)?;
         lap.lap(&mut self.phase_times.forces);
         let (dt, limit) = self.choose_dt();
-        integrate(&mut self.state, dt, self.velocity_damping);
+        let finite = integrate(&mut self.state, dt, self.velocity_damping);
         self.time += f64::from(dt);
         self.steps += 1;
-        self.check_finite()?;
+        if !finite {
+            self.check_finite()?;
+        }
         lap.lap(&mut self.phase_times.integrate);
         self.phase_times.steps += 1;
         Ok(StepReport {
@@ -807,6 +809,27 @@ impl PressurePair {
             m_j * (self.p_over_rho2 + p_j / (rho_j * rho_j))
         }
     }
+
+    /// [`factor`](Self::factor) of four neighbours, lane by lane bit-for-bit.
+    #[inline(always)]
+    pub(crate) fn factor4(&self, m_j: Vec4, rho_j: Vec4, p_j: Vec4) -> Vec4 {
+        if self.muller {
+            m_j / rho_j * (Vec4::splat(self.p) + p_j) * Vec4::splat(0.5 * self.inv_rho)
+        } else {
+            m_j * (Vec4::splat(self.p_over_rho2) + p_j / (rho_j * rho_j))
+        }
+    }
+}
+
+/// [`wall_contact_term`] of four wall particles at squared distances `r2`, as the factor of
+/// `r` per lane: lane by lane bit-for-bit the one-pair form.
+#[inline(always)]
+fn wall_contact_factor4(r2: Vec4, d: f32, volume: Vec4) -> Vec4 {
+    let dist = Vec4::from_array(r2.to_array().map(f32::sqrt));
+    let gap = Vec4::ONE - dist / Vec4::splat(d);
+    let factor = volume * gap * gap / dist;
+    let inside = dist.cmplt(Vec4::splat(d)) & dist.cmpgt(Vec4::ZERO);
+    Vec4::select(inside, factor, Vec4::ZERO)
 }
 
 /// The wall contact term of one wall particle at `r = x − x_b`: `V_b (1 − |r|/d)² r̂` inside
@@ -935,8 +958,8 @@ fn density_and_pressure(
         .for_each(|(i, (density, p))| {
             let x = positions[i];
             let mut rho = masses[i] * w0;
-            rho = add_poly6_terms(rho, &poly6, x, fluid_lists.neighbors(i), positions, masses);
-            let wall = add_poly6_terms(
+            rho = add_kernel_terms(rho, &poly6, x, fluid_lists.neighbors(i), positions, masses);
+            let wall = add_kernel_terms(
                 0.0,
                 &poly6,
                 x,
@@ -956,29 +979,49 @@ fn density_and_pressure(
         });
 }
 
-/// `sum + Σ_j weights_j W_poly6(x − positions_j)` over `neighbors`, added in list order; four
-/// pairs at a time, bit-for-bit the one-pair loop.
+/// A kernel value as the weighted sums see it: four lanes at once and one pair, the lanes
+/// bit-for-bit the one-pair form.
+pub(crate) trait LaneValue {
+    /// `W` of four squared distances.
+    fn values4(&self, r2: Vec4) -> Vec4;
+    /// `W(r)` of one separation.
+    fn value1(&self, r: Vec3) -> f32;
+}
+
+impl LaneValue for Poly6 {
+    #[inline(always)]
+    fn values4(&self, r2: Vec4) -> Vec4 {
+        self.value_r2_x4(r2)
+    }
+
+    #[inline(always)]
+    fn value1(&self, r: Vec3) -> f32 {
+        self.value(r)
+    }
+}
+
+/// `sum + Σ_j weights_j W(x − positions_j)` over `neighbors`, added in list order; four pairs
+/// at a time, bit-for-bit the one-pair loop.
 #[inline(always)]
-fn add_poly6_terms(
+pub(crate) fn add_kernel_terms(
     mut sum: f32,
-    poly6: &Poly6,
+    kernel: &impl LaneValue,
     x: Vec3,
     neighbors: &[u32],
     positions: &[Vec3],
     weights: &[f32],
 ) -> f32 {
-    let (quads, rest) = neighbors.split_at(neighbors.len() & !3);
-    for quad in quads.chunks_exact(4) {
-        let j = [quad[0], quad[1], quad[2], quad[3]].map(|j| j as usize);
+    let (whole, rest) = quads(neighbors);
+    for j in whole {
         let [rx, ry, rz] = separations4(x, positions, j);
-        let terms = gather4(j, |j| weights[j]) * poly6.value_r2_x4(rx * rx + ry * ry + rz * rz);
+        let terms = gather4(j, |j| weights[j]) * kernel.values4(rx * rx + ry * ry + rz * rz);
         for term in terms.to_array() {
             sum += term;
         }
     }
     for &j in rest {
         let j = j as usize;
-        sum += weights[j] * poly6.value(x - positions[j]);
+        sum += weights[j] * kernel.value1(x - positions[j]);
     }
     sum
 }
@@ -1043,12 +1086,10 @@ fn accelerations(
             let p_over_i = p_over[i];
             let half_inv_rho = 0.5 * inv_rho;
             // Symmetric: m_j (p_i/ρ_i² + p_j/ρ_j²); Müller: (m_j/ρ_j)(p_i + p_j)/(2ρ_i).
-            let row = fluid_lists.neighbors(i);
-            let (quads, rest) = row.split_at(row.len() & !3);
             // Four pairs at a time (the kernels' four-lane forms), summed lane by lane in
             // list order: bit-for-bit the one-pair loop below, in less time.
-            for quad in quads.chunks_exact(4) {
-                let j = [quad[0], quad[1], quad[2], quad[3]].map(|j| j as usize);
+            let (fluid_quads, rest) = quads(fluid_lists.neighbors(i));
+            for j in fluid_quads {
                 let [rx, ry, rz] = separations4(x, positions, j);
                 let r2 = rx * rx + ry * ry + rz * rz;
                 let factor = if muller {
@@ -1062,12 +1103,7 @@ fn accelerations(
                 add_lanes(&mut pressure_sum, rx * g, ry * g, rz * g);
                 if mu > 0.0 {
                     let w = gather4(j, |j| volume[j]) * viscosity.laplacian_r2_x4(r2);
-                    add_lanes(
-                        &mut viscous_sum,
-                        (gather4(j, |j| velocities[j].x) - Vec4::splat(v.x)) * w,
-                        (gather4(j, |j| velocities[j].y) - Vec4::splat(v.y)) * w,
-                        (gather4(j, |j| velocities[j].z) - Vec4::splat(v.z)) * w,
-                    );
+                    add_relative_velocity_terms(&mut viscous_sum, velocities, v, j, w);
                 }
             }
             for &j in rest {
@@ -1102,7 +1138,40 @@ fn accelerations(
             let mut wall_pressure = Vec3::ZERO;
             let mut wall_friction = Vec3::ZERO;
             let mut wall_contact = Vec3::ZERO;
-            for &b in wall_lists.neighbors(i) {
+            // Four wall pairs at a time, lane by lane the one-pair loop below.
+            let (wall_quads, rest) = quads(wall_lists.neighbors(i));
+            for b in wall_quads {
+                let [rx, ry, rz] = separations4(x, wall_positions, b);
+                let r2 = rx * rx + ry * ry + rz * rz;
+                let volumes = gather4(b, |b| wall_volumes[b]);
+                let contact = wall_contact_factor4(r2, d, volumes);
+                add_lanes(&mut wall_contact, rx * contact, ry * contact, rz * contact);
+                let psi = Vec4::splat(rest_densities[i]) * volumes;
+                let factor = pairing.factor4(
+                    psi,
+                    gather4(b, |b| wall_densities[b]),
+                    gather4(b, |b| wall_pressures[b]),
+                );
+                let g = spiky.gradient_factor_r2_x4(r2);
+                add_lanes(
+                    &mut wall_pressure,
+                    rx * g * factor,
+                    ry * g * factor,
+                    rz * g * factor,
+                );
+                if mu_wall > 0.0 {
+                    let w = gather4(b, |b| wall_friction_factors[b])
+                        * volumes
+                        * viscosity.laplacian_r2_x4(r2);
+                    let (wx, wy, wz) = (
+                        Vec4::splat(v.x) * w,
+                        Vec4::splat(v.y) * w,
+                        Vec4::splat(v.z) * w,
+                    );
+                    add_lanes(&mut wall_friction, -wx, -wy, -wz);
+                }
+            }
+            for &b in rest {
                 let b = b as usize;
                 let r = x - wall_positions[b];
                 wall_contact += wall_contact_term(r, d, wall_volumes[b]);
@@ -1121,6 +1190,16 @@ fn accelerations(
         });
 }
 
+/// A neighbour row as whole quads of indices, for the four-lane loops, and the rest.
+#[inline(always)]
+fn quads(row: &[u32]) -> (impl Iterator<Item = [usize; 4]> + '_, &[u32]) {
+    let (quads, rest) = row.split_at(row.len() & !3);
+    let quads = quads
+        .chunks_exact(4)
+        .map(|q| [q[0] as usize, q[1] as usize, q[2] as usize, q[3] as usize]);
+    (quads, rest)
+}
+
 /// `f` of four neighbours, one per lane.
 #[inline(always)]
 fn gather4(j: [usize; 4], f: impl Fn(usize) -> f32) -> Vec4 {
@@ -1137,6 +1216,23 @@ fn separations4(x: Vec3, positions: &[Vec3], j: [usize; 4]) -> [Vec4; 3] {
     ]
 }
 
+/// Adds `(velocities_j − v) w_j` of four neighbours, lane 0 first (`add_lanes`).
+#[inline(always)]
+pub(crate) fn add_relative_velocity_terms(
+    sum: &mut Vec3,
+    velocities: &[Vec3],
+    v: Vec3,
+    j: [usize; 4],
+    w: Vec4,
+) {
+    add_lanes(
+        sum,
+        (gather4(j, |j| velocities[j].x) - Vec4::splat(v.x)) * w,
+        (gather4(j, |j| velocities[j].y) - Vec4::splat(v.y)) * w,
+        (gather4(j, |j| velocities[j].z) - Vec4::splat(v.z)) * w,
+    );
+}
+
 /// Adds four pairs' terms, lane 0 first, to `sum`: the order a one-pair loop adds them in.
 #[inline(always)]
 fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {
@@ -1150,15 +1246,19 @@ fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {
 ///
 /// With `damping > 0` (1/s) the new velocity is also multiplied by `1/(1 + damping·dt)`
 /// (implicit drag, stable for any step): a settling aid, zero by default.
-fn integrate(state: &mut FluidState, dt: f32, damping: f32) {
+/// Returns whether every new position and velocity is finite (the same pass checks them).
+fn integrate(state: &mut FluidState, dt: f32, damping: f32) -> bool {
     let keep = 1.0 / (1.0 + damping * dt);
     state
         .velocities
         .par_iter_mut()
         .zip(state.positions.par_iter_mut())
         .zip(state.accelerations.par_iter())
-        .for_each(|((v, x), a)| {
+        .with_min_len(1024)
+        .map(|((v, x), a)| {
             *v = (*v + *a * dt) * keep;
             *x += *v * dt;
-        });
+            x.is_finite() & v.is_finite()
+        })
+        .reduce(|| true, |a, b| a & b)
 }

@@ -1,6 +1,7 @@
 //! The cubic B-spline kernel (Monaghan 1992), written with support radius `h` (`q = r/h`).
 
 use crate::{checked_support, KernelError, KernelGradient, SmoothingKernel};
+use glam::Vec4;
 use std::f64::consts::PI;
 
 /// Cubic spline: `W = σ (6q³ − 6q² + 1)` for `q ≤ ½`, `σ · 2(1 − q)³` for `½ < q < 1`,
@@ -65,5 +66,39 @@ impl KernelGradient for CubicSpline {
         } else {
             0.0
         }
+    }
+}
+
+/// Four pairs at a time, for the neighbour loops: each lane is bit-for-bit the scalar function
+/// of the same `r²` (see the Müller kernels' four-lane forms).
+impl CubicSpline {
+    /// [`SmoothingKernel::value_r2`] of four squared distances.
+    #[inline(always)]
+    pub fn value_r2_x4(&self, r2: Vec4) -> Vec4 {
+        let q = crate::muller::sqrt4(r2.max(Vec4::ZERO)) * Vec4::splat(self.inv_h);
+        let one_minus_q = Vec4::ONE - q;
+        let inner = Vec4::ONE - Vec4::splat(6.0) * q * q * one_minus_q;
+        let outer = Vec4::splat(2.0) * one_minus_q * one_minus_q * one_minus_q;
+        let w = Vec4::select(q.cmple(Vec4::splat(0.5)), inner, outer);
+        Vec4::select(
+            r2.cmplt(Vec4::splat(self.h2)),
+            Vec4::splat(self.sigma) * w,
+            Vec4::ZERO,
+        )
+    }
+
+    /// [`KernelGradient::gradient_factor_r2`] of four squared distances.
+    #[inline(always)]
+    pub fn gradient_factor_r2_x4(&self, r2: Vec4) -> Vec4 {
+        let q = crate::muller::sqrt4(r2.max(Vec4::ZERO)) * Vec4::splat(self.inv_h);
+        let one_minus_q = Vec4::ONE - q;
+        let inner = Vec4::splat(18.0) * q - Vec4::splat(12.0);
+        let outer = Vec4::splat(-6.0) * one_minus_q * one_minus_q / q;
+        let g = Vec4::select(q.cmple(Vec4::splat(0.5)), inner, outer);
+        Vec4::select(
+            r2.cmplt(Vec4::splat(self.h2)),
+            Vec4::splat(self.sigma_inv_h2) * g,
+            Vec4::ZERO,
+        )
     }
 }

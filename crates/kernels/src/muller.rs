@@ -211,7 +211,7 @@ impl KernelLaplacian for Viscosity {
 /// Lane-wise correctly rounded square root (as `f32::sqrt`); the optimiser turns it into
 /// one `sqrtps` on x86-64.
 #[inline(always)]
-fn sqrt4(x: Vec4) -> Vec4 {
+pub(crate) fn sqrt4(x: Vec4) -> Vec4 {
     Vec4::from_array(x.to_array().map(f32::sqrt))
 }
 

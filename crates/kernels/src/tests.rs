@@ -229,7 +229,7 @@ proptest! {
     fn four_lane_forms_match_scalar_forms(
         h in support(),
         fracs in proptest::collection::vec(
-            prop_oneof![3 => 0.0f32..1.5, 1 => Just(0.0f32), 1 => Just(1.0f32)],
+            prop_oneof![3 => 0.0f32..1.5, 1 => Just(0.0f32), 1 => Just(0.5f32), 1 => Just(1.0f32)],
             4,
         ),
     ) {
@@ -238,16 +238,21 @@ proptest! {
         let viscosity = Viscosity::new(h).unwrap();
         let r2: Vec<f32> = fracs.iter().map(|f| (f * h) * (f * h)).collect();
         let lanes = glam::Vec4::from_slice(&r2);
+        let cubic = CubicSpline::new(h).unwrap();
         let batches = [
             poly6.value_r2_x4(lanes),
             spiky.gradient_factor_r2_x4(lanes),
             viscosity.laplacian_r2_x4(lanes),
+            cubic.value_r2_x4(lanes),
+            cubic.gradient_factor_r2_x4(lanes),
         ];
         for (lane, &x) in r2.iter().enumerate() {
             let scalars = [
                 poly6.value_r2(x),
                 spiky.gradient_factor_r2(x),
                 viscosity.laplacian_r2(x),
+                cubic.value_r2(x),
+                cubic.gradient_factor_r2(x),
             ];
             for (batch, scalar) in batches.iter().zip(scalars) {
                 prop_assert_eq!(batch.to_array()[lane].to_bits(), scalar.to_bits());

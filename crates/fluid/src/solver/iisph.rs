@@ -14,11 +14,14 @@
 //! `a_ii = −Δt²/ρ_i² [(Σ_j m_j ∇W_ij + B_i)·(Σ_j m_j ∇W_ij + 2 B_i) + m_i Σ_j m_j |∇W_ij|²]`,
 //! warm-started from half the last step's pressure.
 
-use super::{deterministic_sum, integrate, FluidSolver, StepReport};
+use super::{
+    add_kernel_terms, add_relative_velocity_terms, deterministic_sum, gather4, integrate, quads,
+    separations4, FluidSolver, LaneValue, StepReport,
+};
 use crate::partner::PartnerView;
 use crate::timing::Lap;
 use crate::{FluidError, FluidState, PartnerParticles, PressureSolver};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 use springsph_kernels::{CubicSpline, KernelGradient, KernelLaplacian, SmoothingKernel};
 
@@ -68,6 +71,18 @@ impl ScaledCubic {
     }
 }
 
+impl LaneValue for ScaledCubic {
+    #[inline(always)]
+    fn values4(&self, r2: Vec4) -> Vec4 {
+        Vec4::splat(self.scale) * self.kernel.value_r2_x4(r2)
+    }
+
+    #[inline(always)]
+    fn value1(&self, r: Vec3) -> f32 {
+        self.value(r)
+    }
+}
+
 /// Buffers of the IISPH step, reused from step to step.
 #[derive(Debug, Default)]
 pub(crate) struct IisphScratch {
@@ -110,8 +125,24 @@ fn fill_gradients(
         let base = offsets[queries.start];
         for i in queries {
             let x = positions[i];
-            let row = offsets[i] - base..offsets[i + 1] - base;
-            for (g, &j) in out[row].iter_mut().zip(list.neighbors(i)) {
+            let row = &mut out[offsets[i] - base..offsets[i + 1] - base];
+            let neighbors = list.neighbors(i);
+            let split = neighbors.len() & !3;
+            let (whole, rest) = quads(neighbors);
+            // Four pairs at a time, each lane bit-for-bit `kernel.gradient`.
+            for (j, g) in whole.zip(row[..split].chunks_exact_mut(4)) {
+                let [rx, ry, rz] = separations4(x, positions, j);
+                let f = kernel
+                    .kernel
+                    .gradient_factor_r2_x4(rx * rx + ry * ry + rz * rz);
+                let scale = Vec4::splat(kernel.scale);
+                let (gx, gy, gz) = (rx * f * scale, ry * f * scale, rz * f * scale);
+                let (gx, gy, gz) = (gx.to_array(), gy.to_array(), gz.to_array());
+                for (k, g) in g.iter_mut().enumerate() {
+                    *g = Vec3::new(gx[k], gy[k], gz[k]);
+                }
+            }
+            for (g, &j) in row[split..].iter_mut().zip(rest) {
                 *g = kernel.gradient(x - positions[j as usize]);
             }
         }
@@ -235,11 +266,13 @@ impl FluidSolver {
         )?;
         scratch.partner_psi = partner_psi;
         lap.lap(&mut self.phase_times.forces);
-        integrate(&mut self.state, dt, self.velocity_damping);
+        let finite = integrate(&mut self.state, dt, self.velocity_damping);
         self.time += f64::from(dt);
         self.steps += 1;
         self.iisph = scratch;
-        self.check_finite()?;
+        if !finite {
+            self.check_finite()?;
+        }
         lap.lap(&mut self.phase_times.integrate);
         self.phase_times.steps += 1;
         self.phase_times.pressure_iterations += u64::from(iterations);
@@ -290,7 +323,15 @@ fn non_pressure_accelerations(ctx: &Context<'_>, state: &mut FluidState, hood: &
             let inv_rho = 1.0 / densities[i];
             let mut viscous = Vec3::ZERO;
             if mu > 0.0 {
-                for &j in hood.fluid.neighbors(i) {
+                // Four pairs at a time, lane by lane the one-pair loop.
+                let (whole, tail) = quads(hood.fluid.neighbors(i));
+                for j in whole {
+                    let [rx, ry, rz] = separations4(x, positions, j);
+                    let w = gather4(j, |j| masses[j]) / gather4(j, |j| densities[j])
+                        * viscosity.laplacian_r2_x4(rx * rx + ry * ry + rz * rz);
+                    add_relative_velocity_terms(&mut viscous, velocities, v, j, w);
+                }
+                for &j in tail {
                     let j = j as usize;
                     viscous += (velocities[j] - v)
                         * (masses[j] / densities[j] * viscosity.laplacian(x - positions[j]));
@@ -338,15 +379,15 @@ fn densities(ctx: &Context<'_>, state: &mut FluidState, hood: &Neighborhood<'_>)
         .for_each(|(i, density)| {
             let x = positions[i];
             let mut rho = masses[i] * w0;
-            for &j in hood.fluid.neighbors(i) {
-                let j = j as usize;
-                rho += masses[j] * kernel.value(x - positions[j]);
-            }
-            let mut wall = 0.0;
-            for &b in hood.walls.neighbors(i) {
-                let b = b as usize;
-                wall += wall_volumes[b] * kernel.value(x - wall_positions[b]);
-            }
+            rho = add_kernel_terms(rho, &kernel, x, hood.fluid.neighbors(i), positions, masses);
+            let wall = add_kernel_terms(
+                0.0,
+                &kernel,
+                x,
+                hood.walls.neighbors(i),
+                wall_positions,
+                wall_volumes,
+            );
             rho += rest_densities[i] * wall;
             if let Some(partner) = &hood.partners {
                 for &b in partner.lists.neighbors(i) {
