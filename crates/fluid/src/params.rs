@@ -170,9 +170,11 @@ pub struct FluidParams {
     /// some particle has moved about `s·h/2`; the steps between filter those candidates. The
     /// neighbour lists, and so the results, are the same as with no skin (bar the cell order
     /// of the periodic reorder, which then reflects the last scan); only the time changes.
-    /// The default 0.1 was fastest on `box-drop` (WCSPH, 0.5 ms steps): 3.0 ms of search a
-    /// step against 6.3 ms without, 3.8 at 0.05 and 3.2-3.5 at 0.2-0.3. Long steps (IISPH at
-    /// 4 ms) move particles past it every step or two, and 0 is then faster.
+    /// The default 0.2 was the best compromise on `box-drop` (WCSPH, 0.5 ms steps, 2 threads):
+    /// over its first 0.25 s 5.08 ms a step against 5.17 at 0.1 and 5.43 at 0.25; over the whole
+    /// second, splash included, 8.10 ms against 9.37 without a skin, 10.0 at 0.1, 8.36 at 0.25,
+    /// 8.45 at 0.3 and 8.27 at 0.4. Long steps (IISPH at 4 ms) move particles past any useful
+    /// skin every step or two, and 0 is then faster.
     /// Must be 0 or in `[0.001, 1]`.
     #[cfg_attr(feature = "serde", serde(default = "default_search_skin"))]
     pub search_skin: f32,
@@ -182,7 +184,7 @@ pub struct FluidParams {
 }
 
 /// The default [`FluidParams::search_skin`], a fraction of the support radius.
-pub const DEFAULT_SEARCH_SKIN: f32 = 0.1;
+pub const DEFAULT_SEARCH_SKIN: f32 = 0.2;
 
 #[cfg(feature = "serde")]
 fn default_search_skin() -> f32 {
