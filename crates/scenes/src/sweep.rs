@@ -237,6 +237,10 @@ pub struct Row {
     /// Membrane: most fluid particles through the membrane at once; else particles outside
     /// the tank at most.
     pub penetrated_particles: f64,
+    /// Scenes with a body: the largest spring stretch (current / rest length) over the run;
+    /// else empty. A solver that keeps the fluid out by letting the membrane overstretch
+    /// shows here.
+    pub max_body_stretch: Option<f64>,
 }
 
 fn metric(summary: &Summary, key: &str) -> Option<f64> {
@@ -272,6 +276,7 @@ fn row_of(case: &Case, summary: &Summary, dir: &Path) -> Result<Row, SceneError>
         front_rms_error: metric(summary, "front_rms_error"),
         bottom_pressure_error: metric(summary, "bottom_pressure_error"),
         penetrated_particles: penetrated,
+        max_body_stretch: metric(summary, "max_body_stretch"),
     })
 }
 
@@ -338,12 +343,13 @@ pub fn to_csv(rows: &[Row]) -> String {
     let mut out = String::from(
         "scene,resolution,solver,policy,fluid_particles,steps,simulated_s,wall_s,\
          wall_per_simulated_s,particle_steps_per_s,pressure_iterations_per_step,\
-         mean_density_error,front_rms_error,bottom_pressure_error,penetrated_particles\n",
+         mean_density_error,front_rms_error,bottom_pressure_error,penetrated_particles,\
+         max_body_stretch\n",
     );
     for r in rows {
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{:.4},{:.3},{:.3},{:.4e},{:.2},{:.6},{},{},{}",
+            "{},{},{},{},{},{},{:.4},{:.3},{:.3},{:.4e},{:.2},{:.6},{},{},{},{}",
             r.scene,
             r.resolution,
             r.solver,
@@ -358,7 +364,8 @@ pub fn to_csv(rows: &[Row]) -> String {
             r.mean_density_error,
             optional(r.front_rms_error, 5),
             optional(r.bottom_pressure_error, 5),
-            r.penetrated_particles
+            r.penetrated_particles,
+            optional(r.max_body_stretch, 4)
         );
     }
     out
@@ -374,23 +381,23 @@ pub fn to_markdown(rows: &[Row], command: &str, machine: &str) -> String {
         "Wall time is the runner's own, output included (frames and pictures off). Errors: \
          dam-break front RMS against both experiments (fraction of L), hydrostatic settled \
          bottom pressure against ρ0 g H, the frames' mean compression (mean over frames of \
-         the particles' mean `max(ρ − ρ0, 0)/ρ0`), and particles through the membrane (or \
-         outside the tank) at most.\n"
+         the particles' mean `max(ρ − ρ0, 0)/ρ0`), particles through the membrane (or \
+         outside the tank) at most, and the membrane's largest spring stretch.\n"
     );
     let _ = writeln!(
         out,
         "| scene | resolution | solver | time step | fluid | steps | wall s / sim s | \
          particle-steps/s | iterations/step | mean density error | front RMS | bottom p error \
-         | penetrated |"
+         | penetrated | max stretch |"
     );
     let _ = writeln!(
         out,
-        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for r in rows {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.1} | {:.3} % | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.1} | {:.3} % | {} | {} | {} | {} |",
             r.scene,
             r.resolution,
             r.solver,
@@ -404,7 +411,8 @@ pub fn to_markdown(rows: &[Row], command: &str, machine: &str) -> String {
             optional(r.front_rms_error, 4),
             r.bottom_pressure_error
                 .map_or(String::new(), |e| format!("{:+.1} %", 100.0 * e)),
-            r.penetrated_particles
+            r.penetrated_particles,
+            optional(r.max_body_stretch, 2)
         );
     }
     out
@@ -520,20 +528,28 @@ mod tests {
             .filter(|c| {
                 (c.scene == "hydrostatic" && c.resolution == "d=2cm" && c.policy != "adaptive")
                     || (c.scene == "dam-break" && c.resolution == "L/15" && c.policy == "adaptive")
+                    || (c.scene == "membrane" && c.policy == "fixed 1 ms")
             })
             .collect();
-        assert_eq!(cases.len(), 3);
+        assert_eq!(cases.len(), 4);
         let options = RunOptions::new(&dir);
         let rows = sweep(&cases, Some(0.02), &options, &mut |_, _| {}).unwrap();
-        assert_eq!(rows.len(), 3);
+        assert_eq!(rows.len(), 4);
         for r in &rows {
             assert!(r.steps > 0 && r.wall_s > 0.0 && r.mean_density_error.is_finite());
+            // Only the membrane has a body, and so a stretch.
+            let stretch = r.max_body_stretch;
+            assert_eq!(stretch.is_some(), r.scene == "membrane", "{r:?}");
+            assert!(stretch.is_none_or(|s| (0.5..5.0).contains(&s)), "{r:?}");
         }
         let iisph = rows.iter().find(|r| r.solver.starts_with("IISPH")).unwrap();
         assert!(iisph.pressure_iterations_per_step >= 2.0);
         let files = write_report(&rows, &dir, "test", "test machine").unwrap();
         let csv = std::fs::read_to_string(dir.join("speed-vs-error.csv")).unwrap();
-        assert_eq!(csv.lines().count(), 4, "{csv}");
+        assert_eq!(csv.lines().count(), 5, "{csv}");
+        for line in csv.lines() {
+            assert_eq!(line.split(',').count(), 16, "{line}");
+        }
         let md = std::fs::read_to_string(dir.join("speed-vs-error.md")).unwrap();
         assert!(
             md.contains("| hydrostatic | d=2cm | IISPH 0.1% | fixed 4 ms |"),
