@@ -11,6 +11,10 @@
 //! set's list is the transpose of the earlier one's (the same pairs, no second search). A particle is never its own neighbour. Results depend only on the input, not
 //! on the rayon thread count: they are bit-identical for any number of threads.
 //!
+//! **Verlet skin** ([`NeighborSearch::set_skin`], off by default): the grid is scanned with
+//! `h + skin` only when particles have moved enough to need it, and the updates in between filter
+//! those candidates by the current distances: the same lists, fewer scans.
+//!
 //! **Spring-aware search** (Hirato & Kawaguchi 2009, Fig. 1): a set may carry a [`PairFilter`], a
 //! symmetric CSR list of excluded pairs (the spring adjacency of the bodies). Excluded pairs never
 //! appear as neighbours of each other, so particles joined by a spring interact only through it.
