@@ -166,10 +166,11 @@ pub struct FluidParams {
     /// Reorder particles into grid-cell order every this many steps (0: never).
     pub reorder_interval: u32,
     /// Verlet skin of the neighbour search, as a fraction of the support radius (0: off).
-    /// With a skin `s·h`, the grid is scanned for pairs closer than `(1 + s)·h` only after
-    /// some particle has moved about `s·h/2`; the steps between filter those candidates. The
-    /// neighbour lists, and so the results, are the same as with no skin (bar the cell order
-    /// of the periodic reorder, which then reflects the last scan); only the time changes.
+    /// With a skin `s·h`, the grid is scanned for pairs closer than `(1 + s)·h` only when the
+    /// two largest moves since the last scan add up to `s·h`; the steps between filter those
+    /// candidates. The neighbour lists are the same as with no skin; the periodic reorder sorts
+    /// by cells of `(1 + s)·h`, so the particle order, and with it the rounding of the sums,
+    /// differs from a run without a skin.
     /// The default 0.2 was the best compromise on `box-drop` (WCSPH, 0.5 ms steps, 2 threads):
     /// over its first 0.25 s 5.08 ms a step against 5.17 at 0.1 and 5.43 at 0.25; over the whole
     /// second, splash included, 8.10 ms against 9.37 without a skin, 10.0 at 0.1, 8.36 at 0.25,

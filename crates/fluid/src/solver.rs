@@ -825,7 +825,7 @@ impl PressurePair {
 /// `r` per lane: lane by lane bit-for-bit the one-pair form.
 #[inline(always)]
 fn wall_contact_factor4(r2: Vec4, d: f32, volume: Vec4) -> Vec4 {
-    let dist = Vec4::from_array(r2.to_array().map(f32::sqrt));
+    let dist = springsph_kernels::sqrt_x4(r2);
     let gap = Vec4::ONE - dist / Vec4::splat(d);
     let factor = volume * gap * gap / dist;
     let inside = dist.cmplt(Vec4::splat(d)) & dist.cmpgt(Vec4::ZERO);

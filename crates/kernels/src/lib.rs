@@ -63,6 +63,14 @@ pub use cubic::CubicSpline;
 pub use muller::{Poly6, Spiky, Viscosity};
 pub use wendland::WendlandC2;
 
+/// Lane-wise correctly rounded square root, each lane exactly `f32::sqrt` (the optimiser turns
+/// it into one `sqrtps` on x86-64): the root the kernels' four-lane forms use, for callers
+/// whose own four-lane terms must round like their one-pair forms.
+#[inline(always)]
+pub fn sqrt_x4(x: glam::Vec4) -> glam::Vec4 {
+    glam::Vec4::from_array(x.to_array().map(f32::sqrt))
+}
+
 /// Errors from building or evaluating kernels.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum KernelError {

@@ -208,13 +208,6 @@ impl KernelLaplacian for Viscosity {
     }
 }
 
-/// Lane-wise correctly rounded square root (as `f32::sqrt`); the optimiser turns it into
-/// one `sqrtps` on x86-64.
-#[inline(always)]
-pub(crate) fn sqrt4(x: Vec4) -> Vec4 {
-    Vec4::from_array(x.to_array().map(f32::sqrt))
-}
-
 /// Four pairs at a time, for the neighbour loops: each lane is bit-for-bit the scalar
 /// function of the same `r²` (the same operations in the same order; SSE2 `sqrtps`/`divps` round
 /// like their scalar forms), so a loop may batch its pairs without changing its results.
@@ -232,7 +225,7 @@ impl Spiky {
     /// [`KernelGradient::gradient_factor_r2`] of four squared distances.
     #[inline(always)]
     pub fn gradient_factor_r2_x4(&self, r2: Vec4) -> Vec4 {
-        let r = sqrt4(r2.max(Vec4::ZERO));
+        let r = crate::sqrt_x4(r2.max(Vec4::ZERO));
         let x = Vec4::splat(self.h) - r;
         let g = Vec4::splat(self.gradient_coeff) * (x * x) / r;
         let inside = r2.cmplt(Vec4::splat(self.h2)) & r2.cmpgt(Vec4::ZERO);
@@ -244,7 +237,7 @@ impl Viscosity {
     /// [`KernelLaplacian::laplacian_r2`] of four squared distances.
     #[inline(always)]
     pub fn laplacian_r2_x4(&self, r2: Vec4) -> Vec4 {
-        let x = (Vec4::splat(self.h) - sqrt4(r2.max(Vec4::ZERO))).max(Vec4::ZERO);
+        let x = (Vec4::splat(self.h) - crate::sqrt_x4(r2.max(Vec4::ZERO))).max(Vec4::ZERO);
         let l = Vec4::splat(self.laplacian_coeff) * x;
         Vec4::select(r2.cmplt(Vec4::splat(self.h2)), l, Vec4::ZERO)
     }

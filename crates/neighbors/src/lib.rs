@@ -259,8 +259,8 @@ impl NeighborSearch {
     }
 
     /// Sets the Verlet skin (m): with `skin > 0`, an update scans the grid for pairs closer
-    /// than `radius + skin` only when some particle has moved more than about half the skin
-    /// since the last such scan, and otherwise filters those candidates by the current
+    /// than `radius + skin` only when the two largest moves of any particles since the last
+    /// such scan add up to the skin, and otherwise filters those candidates by the current
     /// distances. The lists are exactly those of a search without a skin (the same pairs in
     /// the same order); only the cost changes: fewer grid scans, each with more candidates,
     /// plus a filter pass per update. [`cell_order`](Self::cell_order) then reflects the
@@ -411,6 +411,7 @@ impl NeighborSearch {
         self.updated = false;
         if self.skin == 0.0 {
             self.scan_grid(positions, self.radius, false)?;
+            self.fill_transposes(positions, false);
         } else {
             // A non-finite position counts as an infinite move, so the scan, which checks
             // every position, reports it.
@@ -419,15 +420,7 @@ impl NeighborSearch {
                 self.scan_grid(positions, self.scan_radius(), true)?;
                 // Transposed pairs get transposed candidates, filtered in parallel below like
                 // the others (the distance test is symmetric, so the lists are the same).
-                for (q, query) in positions.iter().enumerate() {
-                    for t in 0..n_sets {
-                        if self.searches[q * n_sets + t] && self.transposed(q, t) {
-                            let mut list = std::mem::take(&mut self.candidates[q * n_sets + t]);
-                            list.transpose_from(&self.candidates[t * n_sets + q], query.len());
-                            self.candidates[q * n_sets + t] = list;
-                        }
-                    }
-                }
+                self.fill_transposes(positions, true);
                 for (reference, p) in self.reference.iter_mut().zip(positions) {
                     reference.clear();
                     reference.extend_from_slice(p);
@@ -442,18 +435,29 @@ impl NeighborSearch {
                 }
             }
         }
-        for (q, query) in positions.iter().enumerate() {
-            for t in 0..n_sets {
-                if self.skin == 0.0 && self.searches[q * n_sets + t] && self.transposed(q, t) {
-                    let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
-                    list.transpose_from(&self.lists[t * n_sets + q], query.len());
-                    self.lists[q * n_sets + t] = list;
-                }
-            }
-        }
         self.updated = true;
         self.counts.updates += 1;
         Ok(())
+    }
+
+    /// Fills every transposed pair's list (or, with `candidates`, its candidate list) from the
+    /// opposite pair's.
+    fn fill_transposes(&mut self, positions: &[&[Vec3]], candidates: bool) {
+        let n_sets = self.sets.len();
+        for (q, query) in positions.iter().enumerate() {
+            for t in 0..n_sets {
+                if self.searches[q * n_sets + t] && self.transposed(q, t) {
+                    let lists = if candidates {
+                        &mut self.candidates
+                    } else {
+                        &mut self.lists
+                    };
+                    let mut list = std::mem::take(&mut lists[q * n_sets + t]);
+                    list.transpose_from(&lists[t * n_sets + q], query.len());
+                    lists[q * n_sets + t] = list;
+                }
+            }
+        }
     }
 
     /// Bins every set and searches every directly searched pair within `radius`, writing the
@@ -674,7 +678,8 @@ impl NeighborSearch {
 }
 
 /// The permutation (new → old) that puts `positions` into the cell order of a grid of cells
-/// about `radius` wide over their own bounding box: x fastest, then y, then z (hashed buckets
+/// about `radius` wide, on the same lattice of cell faces as every search of that radius (its
+/// origin snapped to whole cells), over the positions' bounding box: x fastest, then y, then z (hashed buckets
 /// for sparse clouds), stable within a cell. It depends on the positions alone, not on any
 /// search's history, so a run that reorders by it stays reproducible whatever its searches
 /// reused (see [`NeighborSearch::set_skin`]).
@@ -704,7 +709,8 @@ struct Top2 {
 impl Top2 {
     #[inline]
     fn with(self, value: f32) -> Self {
-        // A NaN (never: positions are checked finite first) would count as a large move.
+        // A NaN move (a non-finite position) counts as infinite: it forces the scan, which
+        // reports the position.
         let value = if value.is_nan() { f32::INFINITY } else { value };
         if value > self.first {
             Self {
