@@ -9,13 +9,24 @@ fn iisph(max_density_error: f32) -> PressureSolver {
         max_density_error,
         max_iterations: 200,
         relaxation: 0.5,
+        spectral_radius: DEFAULT_SPECTRAL_RADIUS,
     }
 }
 
 /// A still column of water `height` tall in a closed tank, d = 2 cm, IISPH at a fixed step.
 fn column(height: f32, dt: f32, rest_density_scale: f32) -> FluidSolver {
+    column_with(height, dt, rest_density_scale, iisph(0.0005))
+}
+
+/// [`column`] with the given solver.
+fn column_with(
+    height: f32,
+    dt: f32,
+    rest_density_scale: f32,
+    solver: PressureSolver,
+) -> FluidSolver {
     let mut params = FluidParams::water(0.02);
-    params.solver = iisph(0.0005);
+    params.solver = solver;
     params.time_step = TimeStepPolicy::Fixed { dt };
     let d = params.particle_spacing;
     let fluid = sampling::block(Vec3::ZERO, Vec3::new(0.12, height, 0.12), d).unwrap();
@@ -102,6 +113,63 @@ fn per_particle_rest_density_is_the_target() {
     assert!((ratio - 1.0 / 1.1).abs() < 0.03, "height ratio {ratio}");
 }
 
+/// Runs a 0.3 m column (15 particles deep, the slow modes plain Jacobi struggles with) from
+/// rest for `steps` steps of 4 ms at a tight tolerance, returning the iterations taken and
+/// the mean compression after the last step.
+fn deep_column_iterations(spectral_radius: f32, steps: usize) -> (u32, f64) {
+    let solver = PressureSolver::Iisph {
+        max_density_error: 0.0002,
+        max_iterations: 400,
+        relaxation: 0.5,
+        spectral_radius,
+    };
+    let mut solver = column_with(0.3, 0.004, 1.0, solver);
+    solver.set_velocity_damping(10.0).unwrap();
+    let mut iterations = 0;
+    for _ in 0..steps {
+        iterations += solver.step().unwrap().pressure_iterations;
+    }
+    (iterations, solver.diagnostics().mean_density_error)
+}
+
+#[test]
+fn chebyshev_acceleration_needs_fewer_iterations_for_the_same_tolerance() {
+    let (plain, plain_error) = deep_column_iterations(0.0, 40);
+    let (accelerated, accelerated_error) = deep_column_iterations(DEFAULT_SPECTRAL_RADIUS, 40);
+    // Both meet the tolerance of 0.02 % (the solver's measure is the prediction before the
+    // last update, the diagnostics the state after the step), the accelerated one in under
+    // half the iterations (measured: 970 against 3088 over the 40 steps).
+    assert!(
+        plain_error < 0.0005 && accelerated_error < 0.0005,
+        "{plain_error} {accelerated_error}"
+    );
+    assert!(
+        2 * accelerated < plain,
+        "{accelerated} iterations with Chebyshev against {plain} without"
+    );
+}
+
+#[test]
+fn chebyshev_weights_rise_to_the_optimal_over_relaxation() {
+    let radius = 0.9f32;
+    let mut weights = solver::ChebyshevWeights::new(radius);
+    assert_eq!(weights.next_weight(), 1.0);
+    assert_eq!(weights.next_weight(), 1.0);
+    assert_eq!(weights.next_weight(), 2.0 / (2.0 - radius * radius));
+    let mut last = 0.0;
+    for _ in 0..60 {
+        last = weights.next_weight();
+    }
+    let optimal = 2.0 / (1.0 + (1.0 - radius * radius).sqrt());
+    assert!((last - optimal).abs() < 1e-5, "{last} against {optimal}");
+    weights.restart();
+    assert_eq!(weights.next_weight(), 1.0);
+    assert_eq!(weights.next_weight(), 1.0);
+    assert!(weights.next_weight() > 1.0);
+    let mut off = solver::ChebyshevWeights::new(0.0);
+    assert!((0..5).all(|_| off.next_weight() == 1.0));
+}
+
 #[test]
 fn bad_solver_parameters_are_errors() {
     let mut p = FluidParams::water(0.01);
@@ -110,21 +178,43 @@ fn bad_solver_parameters_are_errors() {
             max_density_error: 0.0,
             max_iterations: 10,
             relaxation: 0.5,
+            spectral_radius: DEFAULT_SPECTRAL_RADIUS,
         },
         PressureSolver::Iisph {
             max_density_error: 1.5,
             max_iterations: 10,
             relaxation: 0.5,
+            spectral_radius: DEFAULT_SPECTRAL_RADIUS,
         },
         PressureSolver::Iisph {
             max_density_error: 0.001,
             max_iterations: 0,
             relaxation: 0.5,
+            spectral_radius: DEFAULT_SPECTRAL_RADIUS,
         },
         PressureSolver::Iisph {
             max_density_error: 0.001,
             max_iterations: 10,
             relaxation: 1.5,
+            spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+        },
+        PressureSolver::Iisph {
+            max_density_error: 0.001,
+            max_iterations: 10,
+            relaxation: 0.5,
+            spectral_radius: 1.0,
+        },
+        PressureSolver::Iisph {
+            max_density_error: 0.001,
+            max_iterations: 10,
+            relaxation: 0.5,
+            spectral_radius: -0.1,
+        },
+        PressureSolver::Iisph {
+            max_density_error: 0.001,
+            max_iterations: 10,
+            relaxation: 0.5,
+            spectral_radius: f32::NAN,
         },
     ] {
         p.solver = bad;

@@ -50,7 +50,10 @@ mod state;
 mod timing;
 
 pub use boundary::{akinci_volumes, Boundary};
-pub use params::{EquationOfState, FluidParams, PressureForce, PressureSolver, TimeStepPolicy};
+pub use params::{
+    EquationOfState, FluidParams, PressureForce, PressureSolver, TimeStepPolicy,
+    DEFAULT_SEARCH_SKIN, DEFAULT_SPECTRAL_RADIUS,
+};
 pub use partner::PartnerParticles;
 pub use solver::{FluidDiagnostics, FluidSnapshot, FluidSolver, StepLimit, StepReport};
 pub use state::FluidState;

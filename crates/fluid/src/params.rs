@@ -57,6 +57,17 @@ pub enum TimeStepPolicy {
 }
 
 /// How pressures are found.
+/// The default [`PressureSolver::Iisph`] `spectral_radius` of the Chebyshev acceleration.
+/// Measured (`springsph run box-drop-iisph`, 1 s at 0.05 %, extrapolating from the second
+/// iteration): 0.9 took 7.4 iterations a step, 0.95 6.8, 0.98 8.9 and let a particle out of
+/// the tank, none 16.1; the final code (from the third iteration) takes 6.81 at 0.95.
+pub const DEFAULT_SPECTRAL_RADIUS: f32 = 0.95;
+
+#[cfg(feature = "serde")]
+fn default_spectral_radius() -> f32 {
+    DEFAULT_SPECTRAL_RADIUS
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
@@ -84,6 +95,13 @@ pub enum PressureSolver {
         max_iterations: u32,
         /// Jacobi relaxation factor ω in (0, 1] (Ihmsen et al. use 0.5).
         relaxation: f32,
+        /// The relaxed Jacobi iteration's spectral radius as Chebyshev acceleration assumes
+        /// it, in [0, 1); 0 turns the acceleration off. Closer to 1 helps slow, deep modes
+        /// (a tall still column) but overshoots more; an iteration whose compression grows
+        /// past where its run of extrapolations began falls back to plain steps. Default
+        /// [`DEFAULT_SPECTRAL_RADIUS`].
+        #[cfg_attr(feature = "serde", serde(default = "default_spectral_radius"))]
+        spectral_radius: f32,
     },
 }
 
@@ -116,6 +134,7 @@ impl PressureSolver {
             max_density_error: 0.001,
             max_iterations: 100,
             relaxation: 0.5,
+            spectral_radius: DEFAULT_SPECTRAL_RADIUS,
         }
     }
 
@@ -267,6 +286,7 @@ impl FluidParams {
             max_density_error,
             max_iterations,
             relaxation,
+            spectral_radius,
         } = self.solver
         {
             check_positive("solver.max_density_error", max_density_error)?;
@@ -290,6 +310,13 @@ impl FluidParams {
                     name: "solver.relaxation",
                     value: f64::from(relaxation),
                     rule: "must be in (0, 1]",
+                });
+            }
+            if !(0.0..1.0).contains(&spectral_radius) {
+                return Err(FluidError::InvalidParameter {
+                    name: "solver.spectral_radius",
+                    value: f64::from(spectral_radius),
+                    rule: "must be in [0, 1) (0 turns the Chebyshev acceleration off)",
                 });
             }
         }

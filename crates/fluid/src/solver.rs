@@ -12,6 +12,8 @@ use springsph_kernels::{
 use springsph_neighbors::{NeighborList, NeighborSearch, PairFilter, SetId};
 
 mod iisph;
+#[cfg(test)]
+pub(crate) use iisph::ChebyshevWeights;
 
 use crate::partner::PartnerView;
 use crate::timing::{Lap, PhaseTimes};

@@ -315,6 +315,7 @@ fn box_drop_iisph() -> Scene {
         max_density_error: 0.0005,
         max_iterations: 100,
         relaxation: 0.5,
+        spectral_radius: springsph_fluid::DEFAULT_SPECTRAL_RADIUS,
     };
     scene.fluid.time_step = springsph_fluid::TimeStepPolicy::Fixed { dt: 0.004 };
     // Not applied by IISPH (see `PressureSolver::Iisph`); zero says so in the file.

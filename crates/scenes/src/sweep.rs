@@ -46,10 +46,23 @@ impl Case {
     }
 }
 
+/// IISPH at `tolerance` with the default Chebyshev acceleration, without a search skin (its
+/// steps move particles past one nearly every step: measured on dam-break L/20, 2.0-2.7 ms of
+/// search a step without, 4.0-4.1 ms with 0.2 h, rescanning at 98 % of the steps).
 fn iisph(tolerance: f64) -> String {
+    iisph_with(tolerance, springsph_fluid::DEFAULT_SPECTRAL_RADIUS)
+}
+
+/// [`iisph`] with the given Chebyshev spectral radius (0: plain relaxed Jacobi).
+fn iisph_with(tolerance: f64, spectral_radius: f32) -> String {
     format!(
-        "fluid.solver={{ iisph = {{ max_density_error = {tolerance}, max_iterations = 100, relaxation = 0.5 }} }}"
+        "fluid.solver={{ iisph = {{ max_density_error = {tolerance}, max_iterations = 100, relaxation = 0.5, spectral_radius = {spectral_radius} }} }}"
     )
+}
+
+/// No search skin (for the incompressible runs, see [`iisph`]).
+fn no_skin() -> String {
+    "fluid.search_skin=0".into()
 }
 
 fn adaptive(max_dt: f64) -> String {
@@ -103,7 +116,7 @@ pub fn default_cases() -> Vec<Case> {
             &base,
             "IISPH 0.1%",
             "adaptive",
-            &[iisph(0.001), adaptive(0.004)],
+            &[iisph(0.001), no_skin(), adaptive(0.004)],
         );
         if divisions == 20 {
             add(
@@ -126,9 +139,25 @@ pub fn default_cases() -> Vec<Case> {
                 "dam-break",
                 &label,
                 &base,
+                "IISPH 0.05%",
+                "adaptive",
+                &[iisph(0.0005), no_skin(), adaptive(0.004)],
+            );
+            add(
+                "dam-break",
+                &label,
+                &base,
                 "IISPH 0.01%",
                 "adaptive",
-                &[iisph(0.0001), adaptive(0.004)],
+                &[iisph(0.0001), no_skin(), adaptive(0.004)],
+            );
+            add(
+                "dam-break",
+                &label,
+                &base,
+                "IISPH 0.01% Jacobi",
+                "adaptive",
+                &[iisph_with(0.0001, 0.0), no_skin(), adaptive(0.004)],
             );
         }
         if divisions != 30 {
@@ -138,7 +167,7 @@ pub fn default_cases() -> Vec<Case> {
                 &base,
                 "IISPH 0.1%",
                 "fixed 2 ms",
-                &[iisph(0.001), fixed(0.002)],
+                &[iisph(0.001), no_skin(), fixed(0.002)],
             );
         }
     }
@@ -154,7 +183,7 @@ pub fn default_cases() -> Vec<Case> {
             &base,
             "IISPH 0.1%",
             "adaptive",
-            &[iisph(0.001), adaptive(0.004)],
+            &[iisph(0.001), no_skin(), adaptive(0.004)],
         );
         add(
             "hydrostatic",
@@ -162,7 +191,7 @@ pub fn default_cases() -> Vec<Case> {
             &base,
             "IISPH 0.1%",
             "fixed 4 ms",
-            &[iisph(0.001), fixed(0.004)],
+            &[iisph(0.001), no_skin(), fixed(0.004)],
         );
         if d == 0.01 {
             add(
@@ -171,7 +200,15 @@ pub fn default_cases() -> Vec<Case> {
                 &base,
                 "IISPH 0.01%",
                 "adaptive",
-                &[iisph(0.0001), adaptive(0.004)],
+                &[iisph(0.0001), no_skin(), adaptive(0.004)],
+            );
+            add(
+                "hydrostatic",
+                label,
+                &base,
+                "IISPH 0.01% Jacobi",
+                "adaptive",
+                &[iisph_with(0.0001, 0.0), no_skin(), adaptive(0.004)],
             );
         }
     }
@@ -190,7 +227,7 @@ pub fn default_cases() -> Vec<Case> {
         &stiffness,
         "IISPH 0.1%",
         "adaptive",
-        &[iisph(0.001), adaptive(0.002)],
+        &[iisph(0.001), no_skin(), adaptive(0.002)],
     );
     add(
         "membrane",
@@ -198,7 +235,7 @@ pub fn default_cases() -> Vec<Case> {
         &stiffness,
         "IISPH 0.1%",
         "fixed 1 ms",
-        &[iisph(0.001), fixed(0.001)],
+        &[iisph(0.001), no_skin(), fixed(0.001)],
     );
     cases
 }

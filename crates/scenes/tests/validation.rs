@@ -300,6 +300,8 @@ fn iisph_membrane_holds_the_fluid() {
     // At the scene's own step (at most 1 ms): measured max stretch 2.73, 0 through. The body's
     // coupling, not the fluid, limits the step here: at up to 2 ms the membrane stretched to
     // 3.74 and at up to 4 ms to 5.3 with fluid at 7 m/s and a particle through it.
+    // The speed bound caught Chebyshev extrapolation from the second iteration on (resting
+    // water jittering at up to 1.2 m/s, 0.70 at the end).
     let m = iisph_run("membrane", &["body.stiffness=5"]);
     assert_eq!(m["max_penetrated_fluid_particles"].as_u64(), Some(0));
     let stretch = m["max_body_stretch"].as_f64().unwrap();

@@ -12,7 +12,9 @@
 //!
 //! by `p_i ← max(0, p_i + ω (s_i − (A p)_i) / a_ii)` with the diagonal
 //! `a_ii = −Δt²/ρ_i² [(Σ_j m_j ∇W_ij + B_i)·(Σ_j m_j ∇W_ij + 2 B_i) + m_i Σ_j m_j |∇W_ij|²]`,
-//! warm-started from half the last step's pressure.
+//! warm-started from half the last step's pressure, and, unless the solver's `spectral_radius`
+//! is 0, accelerated by Chebyshev extrapolation ([`ChebyshevWeights`]): measured on `box-drop-iisph`
+//! at 0.05 % it takes 6.81 iterations a step on average instead of 16.07.
 
 use super::{
     add_kernel_terms, add_relative_velocity_terms, deterministic_sum, gather4, integrate, quads,
@@ -98,6 +100,8 @@ pub(crate) struct IisphScratch {
     pressure_acceleration: Vec<Vec3>,
     /// The iterate `p` (Pa).
     pressure: Vec<f32>,
+    /// The iterate before `pressure` (Pa), for the Chebyshev extrapolation.
+    previous_pressure: Vec<f32>,
     /// Per-particle compression of the last iteration.
     compression: Vec<f32>,
     /// Partner masses as IISPH boundaries: `ψ_b ρ0/ρ0_b` (kg).
@@ -177,6 +181,7 @@ impl FluidSolver {
             max_density_error,
             max_iterations,
             relaxation,
+            spectral_radius,
         } = self.params.solver
         else {
             unreachable!("step_iisph is only called for the IISPH solver")
@@ -235,14 +240,35 @@ impl FluidSolver {
         lap.lap(&mut self.phase_times.density);
 
         let mut iterations = 0u32;
+        let mut chebyshev = ChebyshevWeights::new(spectral_radius);
+        // The compression where the current run of extrapolations started.
+        let mut run_start_error = f64::INFINITY;
+        scratch.previous_pressure.clear();
+        scratch
+            .previous_pressure
+            .extend_from_slice(&scratch.pressure);
         loop {
+            let weight = chebyshev.next_weight();
             pressure_accelerations(&self.state, &hood, &mut scratch);
-            let error = jacobi_update(&self.state, &hood, dt, relaxation, &mut scratch);
+            let error = jacobi_update(&self.state, &hood, dt, relaxation, weight, &mut scratch);
             iterations += 1;
             if (iterations >= 2 && error <= f64::from(max_density_error))
                 || iterations >= max_iterations.max(2)
             {
+                if weight != 1.0 {
+                    // Keep the iterate whose compression met the tolerance rather than its
+                    // extrapolation, which no residual has checked.
+                    std::mem::swap(&mut scratch.pressure, &mut scratch.previous_pressure);
+                }
                 break;
+            }
+            if weight == 1.0 {
+                run_start_error = error;
+            } else if error > run_start_error {
+                // The extrapolation made the iterate worse than where it began (clamped
+                // pressures, a radius too close to 1): back to plain Jacobi steps.
+                chebyshev.restart();
+                run_start_error = error;
             }
         }
         pressure_accelerations(&self.state, &hood, &mut scratch);
@@ -488,6 +514,56 @@ fn setup(
         });
 }
 
+/// The weights of Chebyshev semi-iterative acceleration (Golub & Varga 1961; Wang 2015 applies
+/// it to position-based dynamics) of a stationary iteration of spectral radius `ρ`: the
+/// iterate becomes `p_{k+1} = ω_{k+1} (p̂_{k+1} − p_{k−1}) + p_{k−1}`, `p̂_{k+1}` being the plain
+/// update of `p_k`, with `ω = 1` for the first [`Self::PLAIN_ITERATIONS`], then `2/(2 − ρ²)`
+/// and `ω_{k+1} = 4/(4 − ρ² ω_k)`, which falls towards `2/(1 + √(1 − ρ²))`. A radius of 0
+/// gives plain iterations (`ω = 1`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ChebyshevWeights {
+    radius2: f32,
+    weight: f32,
+    index: u32,
+}
+
+impl ChebyshevWeights {
+    /// Plain iterations before the extrapolation starts (after each restart too). A step that
+    /// converges in two, as a resting fluid's do, is then plain Jacobi. Measured on the
+    /// membrane with IISPH (`body.stiffness=5`, 0.8 s, about 2.5 iterations a step): starting
+    /// at the second iteration left the resting water with 4–6 times the kinetic energy of
+    /// plain Jacobi (0.012–0.016 against 0.0027 J, fluid jittering at up to 1.2 m/s); starting
+    /// at the third, with the revert below, 0.0034 J. On `box-drop-iisph` it costs 6.81
+    /// iterations a step instead of 6.73.
+    const PLAIN_ITERATIONS: u32 = 2;
+
+    /// The weights for spectral radius `spectral_radius` in [0, 1).
+    pub(crate) fn new(spectral_radius: f32) -> Self {
+        Self {
+            radius2: spectral_radius * spectral_radius,
+            weight: 1.0,
+            index: 0,
+        }
+    }
+
+    /// The weight of the next iteration.
+    pub(crate) fn next_weight(&mut self) -> f32 {
+        self.weight = match self.index {
+            _ if self.radius2 == 0.0 => 1.0,
+            k if k < Self::PLAIN_ITERATIONS => 1.0,
+            Self::PLAIN_ITERATIONS => 2.0 / (2.0 - self.radius2),
+            _ => 4.0 / (4.0 - self.radius2 * self.weight),
+        };
+        self.index += 1;
+        self.weight
+    }
+
+    /// Starts the sequence again from `ω = 1`.
+    pub(crate) fn restart(&mut self) {
+        self.index = 0;
+    }
+}
+
 /// `a^p` from the current iterate.
 fn pressure_accelerations(s: &FluidState, hood: &Neighborhood<'_>, scratch: &mut IisphScratch) {
     scratch
@@ -514,13 +590,15 @@ fn pressure_accelerations(s: &FluidState, hood: &Neighborhood<'_>, scratch: &mut
         });
 }
 
-/// One relaxed Jacobi update of the pressures; returns the mean predicted compression
-/// before the update.
+/// One relaxed Jacobi update of the pressures, extrapolated with the Chebyshev `weight`
+/// (1: none) from the iterate before; returns the mean predicted compression before the
+/// update.
 fn jacobi_update(
     s: &FluidState,
     hood: &Neighborhood<'_>,
     dt: f32,
     relaxation: f32,
+    weight: f32,
     scratch: &mut IisphScratch,
 ) -> f64 {
     let n = s.len();
@@ -530,6 +608,7 @@ fn jacobi_update(
         boundary_gradient,
         pressure_acceleration,
         pressure,
+        previous_pressure,
         compression,
         gradients,
         ..
@@ -544,9 +623,10 @@ fn jacobi_update(
     let dt2 = dt * dt;
     pressure
         .par_iter_mut()
+        .zip(previous_pressure.par_iter_mut())
         .zip(compression.par_iter_mut())
         .enumerate()
-        .for_each(|(i, (p, error))| {
+        .for_each(|(i, ((p, previous), error))| {
             let mut product = ap[i].dot(boundary[i]);
             let row = &gradients[offsets[i]..offsets[i + 1]];
             for (&j, &grad) in hood.fluid.neighbors(i).iter().zip(row) {
@@ -556,8 +636,14 @@ fn jacobi_update(
             let residual = source[i] - dt2 * product;
             *error = (-residual).max(0.0) / s.rest_densities[i];
             let a = diagonal[i];
+            let old = *p;
             *p = if a < 0.0 {
-                let next = *p + relaxation * residual / a;
+                let jacobi = old + relaxation * residual / a;
+                let next = if weight == 1.0 {
+                    jacobi
+                } else {
+                    weight * (jacobi - *previous) + *previous
+                };
                 if next.is_finite() {
                     next.max(0.0)
                 } else {
@@ -566,6 +652,7 @@ fn jacobi_update(
             } else {
                 0.0
             };
+            *previous = old;
         });
     if n == 0 {
         0.0
