@@ -80,9 +80,10 @@ pub enum PressureSolver {
     #[default]
     Wcsph,
     /// Implicit incompressible SPH (Ihmsen et al. 2014): each step solves the pressure Poisson
-    /// equation `Δt² ∇·(∇p/ρ) = ρ0_i − ρ*_i` by relaxed Jacobi iterations, with walls and body
-    /// particles as boundaries that mirror the fluid particle's pressure, until the mean
-    /// predicted compression is below `max_density_error`. The step is limited by the flow
+    /// equation `Δt² ∇·(∇p/ρ) = ρ0_i − ρ*_i` by relaxed Jacobi iterations (Chebyshev-
+    /// accelerated, see `spectral_radius`), with walls and body particles as boundaries that
+    /// mirror the fluid particle's pressure, until the mean predicted compression is below
+    /// `max_density_error`. The step is limited by the flow
     /// speed only (`cfl · d / v_max`), not by the sound speed. Each fluid particle's own rest
     /// density `ρ0_i` is its target; a body particle of rest density `ρ0_b` (the coupling's
     /// length-ratio threshold) counts with `ρ0/ρ0_b` times its SPH mass, so a stretched body
