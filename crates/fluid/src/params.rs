@@ -195,7 +195,8 @@ pub struct FluidParams {
     /// over its first 0.25 s 5.08 ms a step against 5.17 at 0.1 and 5.43 at 0.25; over the whole
     /// second, splash included, 8.10 ms against 9.37 without a skin, 10.0 at 0.1, 8.36 at 0.25,
     /// 8.45 at 0.3 and 8.27 at 0.4. Long steps (IISPH at 4 ms) move particles past any useful
-    /// skin every step or two, and 0 is then faster.
+    /// skin every step or two; the search then scans without the skin by itself (see
+    /// `NeighborSearch::set_skin`), and 0 saves only the skin's occasional retries.
     /// Must be 0 or in `[0.001, 1]`.
     #[cfg_attr(feature = "serde", serde(default = "default_search_skin"))]
     pub search_skin: f32,

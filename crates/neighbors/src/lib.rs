@@ -224,7 +224,24 @@ pub struct NeighborSearch {
     candidates_valid: bool,
     /// Updates and candidate rebuilds so far.
     counts: SearchCounts,
+    /// One bit per skin update, newest lowest: whether it rescanned the grid.
+    recent_rescans: u8,
+    /// Updates left that scan without the skin, after it rescanned at most recent updates.
+    plain_updates_left: u32,
 }
+
+/// With a skin, when at least this many of the last eight updates rescanned the grid, the
+/// next [`PLAIN_UPDATES`] scan at the bare radius instead: a rescan at `radius + skin` plus
+/// the filter costs about twice a bare scan, so past about half the updates the skin only
+/// costs. Measured on the dam-break with IISPH (L/20, steps of up to 4 ms, skin 0.2 h): the
+/// skin rescanned at 98 % of the updates, 3.8–4.4 ms of search a step before this rule,
+/// 2.4–2.6 ms with it (the same lists: metrics.csv byte-identical). Box-drop with WCSPH
+/// (rescans at 38 % of its steps) never triggers it; with four of eight instead it scanned at
+/// 65 % of the steps and took 8.8–9.9 ms a step against 8.2–9.3.
+const SKIN_RESCANS_OF_EIGHT: u32 = 6;
+
+/// Updates without the skin once it stopped paying (see [`SKIN_RESCANS_OF_EIGHT`]).
+const PLAIN_UPDATES: u32 = 32;
 
 /// How many updates a [`NeighborSearch`] has done, and how many of them rebuilt the grid.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -255,6 +272,8 @@ impl NeighborSearch {
             reference: Vec::new(),
             candidates_valid: false,
             counts: SearchCounts::default(),
+            recent_rescans: 0,
+            plain_updates_left: 0,
         })
     }
 
@@ -263,8 +282,10 @@ impl NeighborSearch {
     /// such scan add up to the skin, and otherwise filters those candidates by the current
     /// distances. The lists are exactly those of a search without a skin (the same pairs in
     /// the same order); only the cost changes: fewer grid scans, each with more candidates,
-    /// plus a filter pass per update. [`cell_order`](Self::cell_order) then reflects the
-    /// binning of the last scan. `0` (the default) scans on every update.
+    /// plus a filter pass per update. When the skin rescanned at most of the recent updates
+    /// (six of the last eight), the next 32 updates scan at the bare radius, and then the skin
+    /// is tried again: the lists are the same either way. [`cell_order`](Self::cell_order)
+    /// then reflects the binning of the last scan. `0` (the default) scans on every update.
     ///
     /// Fails unless `skin` is 0 or finite and at least 10⁻³ of the radius.
     pub fn set_skin(&mut self, skin: f32) -> Result<(), SearchError> {
@@ -277,6 +298,8 @@ impl NeighborSearch {
         self.skin = skin;
         self.candidates_valid = false;
         self.updated = false;
+        self.recent_rescans = 0;
+        self.plain_updates_left = 0;
         Ok(())
     }
 
@@ -409,13 +432,23 @@ impl NeighborSearch {
             }
         }
         self.updated = false;
-        if self.skin == 0.0 {
+        if self.skin == 0.0 || self.plain_updates_left > 0 {
+            if self.skin > 0.0 {
+                self.plain_updates_left -= 1;
+                self.candidates_valid = false;
+            }
             self.scan_grid(positions, self.radius, false)?;
             self.fill_transposes(positions, false);
         } else {
             // A non-finite position counts as an infinite move, so the scan, which checks
             // every position, reports it.
-            if !self.candidates_valid || self.moved_beyond_skin(positions) {
+            let rescan = !self.candidates_valid || self.moved_beyond_skin(positions);
+            self.recent_rescans = (self.recent_rescans << 1) | u8::from(rescan);
+            if self.recent_rescans.count_ones() >= SKIN_RESCANS_OF_EIGHT {
+                self.recent_rescans = 0;
+                self.plain_updates_left = PLAIN_UPDATES;
+            }
+            if rescan {
                 self.candidates_valid = false;
                 self.scan_grid(positions, self.scan_radius(), true)?;
                 // Transposed pairs get transposed candidates, filtered in parallel below like

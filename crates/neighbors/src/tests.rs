@@ -489,3 +489,49 @@ fn remap_indices_follows_the_permutation() {
     assert_eq!(springs, vec![1, 0]);
     assert!(p.remap_indices(&mut [5]).is_err());
 }
+
+#[test]
+fn a_skin_that_rescans_at_most_updates_gives_way_to_bare_scans_then_returns() {
+    let radius = 0.1;
+    let mut search = NeighborSearch::new(radius).unwrap();
+    search.set_skin(0.02).unwrap();
+    let a = search.add_set();
+    search.enable_search(a, &[a]).unwrap();
+    let mut points: Vec<Vec3> = (0..512)
+        .map(|i| Vec3::new((i % 8) as f32, ((i / 8) % 8) as f32, (i / 64) as f32) * 0.05)
+        .collect();
+    let mut update = |points: &[Vec3]| {
+        search.update(&[points]).unwrap();
+        let expected = brute_force(points, points, radius, true, None).unwrap();
+        assert_eq!(search.neighbors(a, a).unwrap(), &expected);
+        search.counts().rebuilds
+    };
+    // Every update moves one particle 15 mm, past the 20 mm skin with the next-largest move:
+    // the first six updates rescan, then 32 bare scans follow (one scan each, as without a
+    // skin), then the skin is back: small moves reuse its candidates.
+    let mut rebuilds = 0;
+    for step in 0..6 {
+        points[step * 7].z += 0.015;
+        points[step * 7 + 1].z -= 0.015;
+        rebuilds = update(&points);
+        assert_eq!(rebuilds, step as u64 + 1);
+    }
+    for _ in 0..32 {
+        for p in &mut points {
+            p.x += 1e-4;
+        }
+        rebuilds = update(&points);
+    }
+    assert_eq!(rebuilds, 6 + 32, "bare scans scan on every update");
+    // Back to the skin: one scan, then small moves are filtered without scanning.
+    for p in &mut points {
+        p.x += 1e-4;
+    }
+    assert_eq!(update(&points), rebuilds + 1);
+    for _ in 0..5 {
+        for p in &mut points {
+            p.x += 1e-3;
+        }
+        assert_eq!(update(&points), rebuilds + 1);
+    }
+}
