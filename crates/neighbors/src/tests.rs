@@ -395,18 +395,28 @@ fn bad_arguments_are_errors() {
     assert_eq!(ok, vec![1.0, 2.0], "nothing changed on error");
 }
 
+/// A search of one set with the given radius and skin, and a cubic lattice of `side³` points
+/// 5 cm apart for it.
+fn skin_lattice(side: usize, radius: f32, skin: f32) -> (NeighborSearch, SetId, Vec<Vec3>) {
+    let mut search = NeighborSearch::new(radius).unwrap();
+    search.set_skin(skin).unwrap();
+    let a = search.add_set();
+    search.enable_search(a, &[a]).unwrap();
+    let points = (0..side * side * side)
+        .map(|i| {
+            let (x, y, z) = (i % side, (i / side) % side, i / (side * side));
+            Vec3::new(x as f32, y as f32, z as f32) * 0.05
+        })
+        .collect();
+    (search, a, points)
+}
+
 /// Moves whose two largest add up to less than the skin reuse the candidate lists; once they
 /// reach it, the grid is scanned again.
 #[test]
 fn small_moves_reuse_the_skin_candidates_and_large_ones_rebuild() {
     let radius = 0.1;
-    let mut search = NeighborSearch::new(radius).unwrap();
-    search.set_skin(0.02).unwrap();
-    let a = search.add_set();
-    search.enable_search(a, &[a]).unwrap();
-    let mut points: Vec<Vec3> = (0..1000)
-        .map(|i| Vec3::new((i % 10) as f32, ((i / 10) % 10) as f32, (i / 100) as f32) * 0.05)
-        .collect();
+    let (mut search, a, mut points) = skin_lattice(10, radius, 0.02);
     let check = |search: &NeighborSearch, points: &[Vec3], rebuilds: u64| {
         let expected = brute_force(points, points, radius, true, None).unwrap();
         assert_eq!(search.neighbors(a, a).unwrap(), &expected);
@@ -493,13 +503,7 @@ fn remap_indices_follows_the_permutation() {
 #[test]
 fn a_skin_that_rescans_at_most_updates_gives_way_to_bare_scans_then_returns() {
     let radius = 0.1;
-    let mut search = NeighborSearch::new(radius).unwrap();
-    search.set_skin(0.02).unwrap();
-    let a = search.add_set();
-    search.enable_search(a, &[a]).unwrap();
-    let mut points: Vec<Vec3> = (0..512)
-        .map(|i| Vec3::new((i % 8) as f32, ((i / 8) % 8) as f32, (i / 64) as f32) * 0.05)
-        .collect();
+    let (mut search, a, mut points) = skin_lattice(8, radius, 0.02);
     let mut update = |points: &[Vec3]| {
         search.update(&[points]).unwrap();
         let expected = brute_force(points, points, radius, true, None).unwrap();
