@@ -138,7 +138,7 @@ fn chebyshev_acceleration_needs_fewer_iterations_for_the_same_tolerance() {
     let (accelerated, accelerated_error) = deep_column_iterations(DEFAULT_SPECTRAL_RADIUS, 40);
     // Both meet the tolerance of 0.02 % (the solver's measure is the prediction before the
     // last update, the diagnostics the state after the step), the accelerated one in under
-    // half the iterations (measured: 970 against 3088 over the 40 steps).
+    // half the iterations (measured: 1044 against 3088 over the 40 steps).
     assert!(
         plain_error < 0.0005 && accelerated_error < 0.0005,
         "{plain_error} {accelerated_error}"

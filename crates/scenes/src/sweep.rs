@@ -48,7 +48,8 @@ impl Case {
 
 /// IISPH at `tolerance` with the default Chebyshev acceleration, without a search skin (its
 /// steps move particles past one nearly every step: measured on dam-break L/20, 2.0-2.7 ms of
-/// search a step without, 4.0-4.1 ms with 0.2 h, rescanning at 98 % of the steps).
+/// search a step without, 4.0-4.1 ms with 0.2 h, rescanning at 98 % of the steps; since the
+/// search falls back to bare scans by itself there, 2.4-2.6 ms with it).
 fn iisph(tolerance: f64) -> String {
     iisph_with(tolerance, springsph_fluid::DEFAULT_SPECTRAL_RADIUS)
 }

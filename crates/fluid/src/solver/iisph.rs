@@ -243,10 +243,10 @@ impl FluidSolver {
         let mut chebyshev = ChebyshevWeights::new(spectral_radius);
         // The compression where the current run of extrapolations started.
         let mut run_start_error = f64::INFINITY;
-        scratch.previous_pressure.clear();
+        // Written by every update, read only from the first extrapolated one on.
         scratch
             .previous_pressure
-            .extend_from_slice(&scratch.pressure);
+            .resize(scratch.pressure.len(), 0.0);
         loop {
             let weight = chebyshev.next_weight();
             pressure_accelerations(&self.state, &hood, &mut scratch);
