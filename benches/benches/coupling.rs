@@ -45,13 +45,12 @@ fn fluid_only(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("fluid-solver-step", n), |b| {
         b.iter(|| direct.step().unwrap())
     });
-    let mut coupled =
-        CoupledSimulation::new(Some(tank()), None, CouplingParams::default()).unwrap();
+    let mut coupled = CoupledSimulation::new(tank(), None, CouplingParams::default()).unwrap();
     group.bench_function(BenchmarkId::new("coupled-step-fluid-only", n), |b| {
         b.iter(|| coupled.step().unwrap())
     });
     let mut with_body =
-        CoupledSimulation::new(Some(tank()), Some(membrane()), CouplingParams::default()).unwrap();
+        CoupledSimulation::new(tank(), Some(membrane()), CouplingParams::default()).unwrap();
     group.bench_function(BenchmarkId::new("coupled-step-with-membrane-900", n), |b| {
         b.iter(|| with_body.step().unwrap())
     });

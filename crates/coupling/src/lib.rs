@@ -20,8 +20,8 @@
 //!    larger of the state equation at its threshold and the fluid's pressure extrapolated to
 //!    it (as at a wall), so a body at rest in still water feels the hydrostatic pressure.
 //!
-//! Only what a simulation holds is computed: without bodies it is the fluid step alone, without
-//! fluid the body step alone.
+//! Only what a simulation holds is computed: without a body it is the fluid step alone. A
+//! simulation always has a fluid (a body alone is a [`SoftBody`], stepped by itself).
 //!
 //! **Defaults and why.** `L_dens` is clamped to `[1/2³, 1]`: the OCR of the paper mentions
 //! `1/2³` by eq. 10, read here as "no extra help past twice the rest length"; the upper bound
@@ -49,6 +49,7 @@
 //! assert!(length_ratios(&springs, &stretched).iter().all(|&l| (l - 0.5).abs() < 1e-6));
 //! # Ok::<(), springsph_softbody::BodyError>(())
 //! ```
+#![warn(missing_docs)]
 
 use glam::Vec3;
 use springsph_fluid::{FluidError, FluidSnapshot, FluidSolver, PartnerParticles, StepReport};
@@ -114,8 +115,6 @@ pub struct CouplingParams {
     pub max_length_ratio_density: f32,
     /// Base rest density of body particles (kg/m³), scaled by `L_dens`.
     pub body_rest_density: f32,
-    /// Time step (s) when there is no fluid to choose one.
-    pub body_only_dt: f32,
     /// Let body particles that are not spring partners push each other through SPH pressure
     /// (self-collision, collisions between bodies). Off by default: within one stretched
     /// membrane it turns the lowered thresholds into in-plane repulsion that stretches the
@@ -131,7 +130,6 @@ impl Default for CouplingParams {
             min_length_ratio_density: 0.125,
             max_length_ratio_density: 1.0,
             body_rest_density: 1000.0,
-            body_only_dt: 1e-3,
             body_self_pressure: false,
         }
     }
@@ -153,7 +151,6 @@ impl CouplingParams {
         positive("min_length_ratio_density", self.min_length_ratio_density)?;
         positive("max_length_ratio_density", self.max_length_ratio_density)?;
         positive("body_rest_density", self.body_rest_density)?;
-        positive("body_only_dt", self.body_only_dt)?;
         if let BodyVolumes::Lattice { spacing } = self.body_volumes {
             positive("body_volumes.spacing", spacing)?;
         }
@@ -204,11 +201,11 @@ pub fn body_volumes(positions: &[Vec3], support_radius: f32) -> Result<Vec<f32>,
 }
 
 /// What carries a [`CoupledSimulation`] from one step to the next, for checkpoints.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct CoupledSnapshot {
-    /// The fluid's part, if the simulation has a fluid.
-    pub fluid: Option<FluidSnapshot>,
+    /// The fluid's part.
+    pub fluid: FluidSnapshot,
     /// The body's part, if it has a body.
     pub body: Option<BodySnapshot>,
     /// Simulated time (s).
@@ -217,10 +214,10 @@ pub struct CoupledSnapshot {
     pub steps: u64,
 }
 
-/// A fluid and a set of bodies stepped together (either may be absent).
+/// A fluid and a body stepped together (the body may be absent).
 #[derive(Debug)]
 pub struct CoupledSimulation {
-    fluid: Option<FluidSolver>,
+    fluid: FluidSolver,
     body: Option<SoftBody>,
     params: CouplingParams,
     length_ratio_density: Vec<f32>,
@@ -234,13 +231,13 @@ impl CoupledSimulation {
     /// Couples `fluid` and `body`; with both present, the fluid's search gets the body set
     /// with the spring adjacency as its pair filter.
     pub fn new(
-        mut fluid: Option<FluidSolver>,
+        mut fluid: FluidSolver,
         body: Option<SoftBody>,
         params: CouplingParams,
     ) -> Result<Self, CouplingError> {
         params.validate()?;
         let mut volumes = Vec::new();
-        if let (Some(fluid), Some(body)) = (fluid.as_mut(), body.as_ref()) {
+        if let Some(body) = body.as_ref() {
             volumes = match params.body_volumes {
                 BodyVolumes::Akinci => {
                     body_volumes(body.state().positions(), fluid.params().support_radius)?
@@ -266,13 +263,13 @@ impl CoupledSimulation {
         })
     }
 
-    /// The fluid, if any.
-    pub fn fluid(&self) -> Option<&FluidSolver> {
-        self.fluid.as_ref()
+    /// The fluid.
+    pub fn fluid(&self) -> &FluidSolver {
+        &self.fluid
     }
     /// The fluid, for edits (e.g. settling damping).
-    pub fn fluid_mut(&mut self) -> Option<&mut FluidSolver> {
-        self.fluid.as_mut()
+    pub fn fluid_mut(&mut self) -> &mut FluidSolver {
+        &mut self.fluid
     }
     /// The body, if any.
     pub fn body(&self) -> Option<&SoftBody> {
@@ -310,11 +307,7 @@ impl CoupledSimulation {
     /// Copies the state that carries over between steps into `snapshot`, reusing its buffers
     /// (cheap enough to take every step, for a last good state to fall back on).
     pub fn snapshot_into(&self, snapshot: &mut CoupledSnapshot) {
-        match (&self.fluid, &mut snapshot.fluid) {
-            (Some(f), Some(s)) => f.snapshot_into(s),
-            (Some(f), slot) => *slot = Some(f.snapshot()),
-            (None, slot) => *slot = None,
-        }
+        self.fluid.snapshot_into(&mut snapshot.fluid);
         match (&self.body, &mut snapshot.body) {
             (Some(b), Some(s)) => b.snapshot_into(s),
             (Some(b), slot) => *slot = Some(b.snapshot()),
@@ -326,9 +319,12 @@ impl CoupledSimulation {
 
     /// A new [`CoupledSnapshot`].
     pub fn snapshot(&self) -> CoupledSnapshot {
-        let mut snapshot = CoupledSnapshot::default();
-        self.snapshot_into(&mut snapshot);
-        snapshot
+        CoupledSnapshot {
+            fluid: self.fluid.snapshot(),
+            body: self.body.as_ref().map(SoftBody::snapshot),
+            time: self.time,
+            steps: self.steps,
+        }
     }
 
     /// Puts a [`CoupledSnapshot`] of a simulation built the same way back; the following
@@ -341,11 +337,7 @@ impl CoupledSimulation {
             value: 0.0,
             rule: "the snapshot is of a simulation with different parts",
         };
-        match (self.fluid.as_mut(), snapshot.fluid.as_ref()) {
-            (Some(f), Some(s)) => f.restore(s)?,
-            (None, None) => {}
-            _ => return Err(mismatch("fluid")),
-        }
+        self.fluid.restore(&snapshot.fluid)?;
         match (self.body.as_mut(), snapshot.body.as_ref()) {
             (Some(b), Some(s)) => b.restore(s)?,
             (None, None) => {}
@@ -358,15 +350,10 @@ impl CoupledSimulation {
 
     /// One coupled step; returns the time step taken (s).
     pub fn step(&mut self) -> Result<f32, CouplingError> {
-        let dt = match (self.fluid.as_mut(), self.body.as_mut()) {
-            (Some(fluid), None) => fluid.step()?.dt,
-            (None, Some(body)) => {
-                let dt = self.params.body_only_dt;
-                body.step(dt)?;
-                dt
-            }
-            (None, None) => self.params.body_only_dt,
-            (Some(fluid), Some(body)) => {
+        let fluid = &mut self.fluid;
+        let dt = match self.body.as_mut() {
+            None => fluid.step()?.dt,
+            Some(body) => {
                 if self.params.length_ratio_threshold {
                     let ratios = length_ratios(body.springs(), body.state().positions());
                     let (lo, hi) = (

@@ -83,11 +83,11 @@ fn coupled(seed: u64, speed: f32, integrator: Integrator) -> CoupledSimulation {
         },
     )
     .unwrap();
-    CoupledSimulation::new(Some(fluid), Some(body), CouplingParams::default()).unwrap()
+    CoupledSimulation::new(fluid, Some(body), CouplingParams::default()).unwrap()
 }
 
 fn total_momentum(sim: &CoupledSimulation) -> (DVec3, f64) {
-    let f = sim.fluid().unwrap().state();
+    let f = sim.fluid().state();
     let b = sim.body().unwrap().state();
     let mut p = DVec3::ZERO;
     let mut scale = 0.0;
@@ -120,7 +120,7 @@ proptest! {
             scale = scale.max(total_momentum(&sim).1);
         }
         // The fluid and the body really interacted.
-        prop_assert!(sim.fluid().unwrap().partner_forces().iter().any(|f| f.length() > 0.0)
+        prop_assert!(sim.fluid().partner_forces().iter().any(|f| f.length() > 0.0)
             || sim.body().unwrap().state().velocities().iter().any(|v| v.length() > 0.0));
         let drift = (total_momentum(&sim).0 - p0).length() / scale;
         prop_assert!(drift <= 1e-5, "coupled momentum drift {drift}");
@@ -128,28 +128,21 @@ proptest! {
 }
 
 #[test]
-fn single_sided_simulations_run_alone() {
+fn a_fluid_alone_steps_and_bad_clamps_are_refused() {
     let params = FluidParams::water(0.02);
     let mass = sampling::lattice_mass(&params).unwrap();
-    let state = FluidState::new(vec![Vec3::ZERO, Vec3::X * 0.01], mass, 1000.0).unwrap();
-    let fluid = FluidSolver::new(params, state, Boundary::empty()).unwrap();
-    let mut sim = CoupledSimulation::new(Some(fluid), None, CouplingParams::default()).unwrap();
+    let fluid = || {
+        let state = FluidState::new(vec![Vec3::ZERO, Vec3::X * 0.01], mass, 1000.0).unwrap();
+        FluidSolver::new(params.clone(), state, Boundary::empty()).unwrap()
+    };
+    let mut sim = CoupledSimulation::new(fluid(), None, CouplingParams::default()).unwrap();
     assert!(sim.step().unwrap() > 0.0);
-    let body_state = BodyState::new(vec![Vec3::ZERO], 1e-3).unwrap();
-    let body = SoftBody::new(
-        body_state,
-        Springs::from_pairs(1, &[], vec![], vec![], vec![]).unwrap(),
-        BodyParams::default(),
-    )
-    .unwrap();
-    let mut sim = CoupledSimulation::new(None, Some(body), CouplingParams::default()).unwrap();
-    assert_eq!(sim.step().unwrap(), 1e-3);
-    assert!(sim.body().unwrap().state().velocities()[0].y < 0.0);
+    assert!(sim.body().is_none());
     let bad = CouplingParams {
         min_length_ratio_density: 2.0,
         ..CouplingParams::default()
     };
-    assert!(CoupledSimulation::new(None, None, bad).is_err());
+    assert!(CoupledSimulation::new(fluid(), None, bad).is_err());
 }
 
 #[test]
@@ -168,7 +161,7 @@ fn a_restored_snapshot_replays_the_same_steps_bit_for_bit() {
                 sim.step().unwrap();
             }
             (
-                sim.fluid().unwrap().state().positions().to_vec(),
+                sim.fluid().state().positions().to_vec(),
                 sim.body().unwrap().state().velocities().to_vec(),
                 sim.time(),
             )
@@ -188,8 +181,9 @@ fn a_restored_snapshot_replays_the_same_steps_bit_for_bit() {
 fn a_snapshot_of_another_simulation_is_refused() {
     let mut sim = coupled(1, 0.1, Integrator::ImplicitEuler);
     let mut snapshot = sim.snapshot();
-    snapshot.fluid.as_mut().unwrap().positions.pop();
+    snapshot.fluid.positions.pop();
     assert!(sim.restore(&snapshot).is_err());
-    snapshot.fluid = None;
+    let mut snapshot = sim.snapshot();
+    snapshot.body = None;
     assert!(sim.restore(&snapshot).is_err());
 }

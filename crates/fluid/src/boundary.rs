@@ -1,6 +1,7 @@
 //! Static boundary particles after Akinci et al. 2012.
 
-use crate::{check_positive, FluidError};
+use crate::error::check_positive;
+use crate::error::FluidError;
 use glam::Vec3;
 use springsph_kernels::{Poly6, SmoothingKernel};
 use springsph_neighbors::NeighborSearch;

@@ -1,6 +1,8 @@
 //! Fluid parameters.
 
-use crate::{check_non_negative, check_positive, FluidError};
+use crate::error::check_non_negative;
+use crate::error::check_positive;
+use crate::error::FluidError;
 use glam::Vec3;
 
 /// The state equation `p(ρ)` with per-particle rest density `ρ0_i`.
@@ -56,11 +58,8 @@ pub enum TimeStepPolicy {
     },
 }
 
-/// How pressures are found.
-/// The default [`PressureSolver::Iisph`] `spectral_radius` of the Chebyshev acceleration.
-/// Measured (`springsph run box-drop-iisph`, 1 s at 0.05 %, extrapolating from the second
-/// iteration): 0.9 took 7.4 iterations a step, 0.95 6.8, 0.98 8.9 and let a particle out of
-/// the tank, none 16.1; the final code (from the third iteration) takes 6.81 at 0.95.
+/// The default [`PressureSolver::Iisph`] `spectral_radius` of the Chebyshev acceleration: the
+/// fewest iterations on `box-drop-iisph` among the radii tried (docs/performance.md).
 pub const DEFAULT_SPECTRAL_RADIUS: f32 = 0.95;
 
 #[cfg(feature = "serde")]
@@ -68,6 +67,7 @@ fn default_spectral_radius() -> f32 {
     DEFAULT_SPECTRAL_RADIUS
 }
 
+/// How pressures are found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
@@ -191,10 +191,8 @@ pub struct FluidParams {
     /// candidates. The neighbour lists are the same as with no skin; the periodic reorder sorts
     /// by cells of `(1 + s)·h`, so the particle order, and with it the rounding of the sums,
     /// differs from a run without a skin.
-    /// The default 0.2 was the best compromise on `box-drop` (WCSPH, 0.5 ms steps, 2 threads):
-    /// over its first 0.25 s 5.08 ms a step against 5.17 at 0.1 and 5.43 at 0.25; over the whole
-    /// second, splash included, 8.10 ms against 9.37 without a skin, 10.0 at 0.1, 8.36 at 0.25,
-    /// 8.45 at 0.3 and 8.27 at 0.4. Long steps (IISPH at 4 ms) move particles past any useful
+    /// The default 0.2 was the fastest on `box-drop`'s whole second among the skins tried
+    /// (docs/performance.md). Long steps (IISPH at 4 ms) move particles past any useful
     /// skin every step or two; the search then scans without the skin by itself (see
     /// `NeighborSearch::set_skin`), and 0 saves only the skin's occasional retries.
     /// Must be 0 or in `[0.001, 1]`.

@@ -1,10 +1,16 @@
 //! Partner particles: body particles that take part in the SPH sums (the coupling's side of
 //! the fluid), with their own masses and per-particle rest densities.
 
-use crate::solver::{
-    density_for_pressure, pressure, wall_contact_term, FluidSeen, Kernels, PressurePair, Walls,
-};
-use crate::{check_positive, Boundary, FluidError, FluidParams, FluidState, PressureForce};
+use crate::boundary::Boundary;
+use crate::error::check_positive;
+use crate::error::FluidError;
+use crate::params::FluidParams;
+use crate::params::PressureForce;
+use crate::solver::eos::{density_for_pressure, pressure};
+use crate::solver::kernel_set::Kernels;
+use crate::solver::pairs::{wall_contact_term, PressurePair};
+use crate::solver::walls::{FluidSeen, Walls};
+use crate::state::FluidState;
 use glam::Vec3;
 use rayon::prelude::*;
 use springsph_kernels::{KernelGradient, KernelLaplacian, SmoothingKernel};

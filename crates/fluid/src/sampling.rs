@@ -1,6 +1,8 @@
 //! Particle samplers: fluid blocks, box tanks and box obstacles made of wall particles.
 
-use crate::{check_positive, FluidError, FluidParams};
+use crate::error::check_positive;
+use crate::error::FluidError;
+use crate::params::FluidParams;
 use glam::Vec3;
 use springsph_kernels::{Poly6, SmoothingKernel};
 

@@ -1,6 +1,7 @@
 //! The structure-of-arrays fluid state.
 
-use crate::{check_positive, FluidError};
+use crate::error::check_positive;
+use crate::error::FluidError;
 use glam::Vec3;
 use springsph_neighbors::Permutation;
 

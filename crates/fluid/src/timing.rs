@@ -2,7 +2,7 @@
 
 use std::time::{Duration, Instant};
 
-/// Accumulated wall-clock time per phase of [`FluidSolver`](crate::FluidSolver) steps since
+/// Accumulated wall-clock time per phase of [`FluidSolver`](crate::solver::FluidSolver) steps since
 /// the solver was built or [`reset`](PhaseTimes::reset). Measured with [`Instant`] around each
 /// phase (a few hundred nanoseconds per step); the figures depend on the machine and load, and
 /// nothing in the simulation depends on them.

@@ -1,6 +1,9 @@
 //! The cubic B-spline kernel (Monaghan 1992), written with support radius `h` (`q = r/h`).
 
-use crate::{checked_support, KernelError, KernelGradient, SmoothingKernel};
+use crate::error::KernelError;
+use crate::kernel::checked_support;
+use crate::kernel::KernelGradient;
+use crate::kernel::SmoothingKernel;
 use glam::Vec4;
 use std::f64::consts::PI;
 
@@ -75,7 +78,7 @@ impl CubicSpline {
     /// [`SmoothingKernel::value_r2`] of four squared distances.
     #[inline(always)]
     pub fn value_r2_x4(&self, r2: Vec4) -> Vec4 {
-        let q = crate::sqrt_x4(r2.max(Vec4::ZERO)) * Vec4::splat(self.inv_h);
+        let q = crate::kernel::sqrt_x4(r2.max(Vec4::ZERO)) * Vec4::splat(self.inv_h);
         let one_minus_q = Vec4::ONE - q;
         let inner = Vec4::ONE - Vec4::splat(6.0) * q * q * one_minus_q;
         let outer = Vec4::splat(2.0) * one_minus_q * one_minus_q * one_minus_q;
@@ -90,7 +93,7 @@ impl CubicSpline {
     /// [`KernelGradient::gradient_factor_r2`] of four squared distances.
     #[inline(always)]
     pub fn gradient_factor_r2_x4(&self, r2: Vec4) -> Vec4 {
-        let q = crate::sqrt_x4(r2.max(Vec4::ZERO)) * Vec4::splat(self.inv_h);
+        let q = crate::kernel::sqrt_x4(r2.max(Vec4::ZERO)) * Vec4::splat(self.inv_h);
         let one_minus_q = Vec4::ONE - q;
         let inner = Vec4::splat(18.0) * q - Vec4::splat(12.0);
         let outer = Vec4::splat(-6.0) * one_minus_q * one_minus_q / q;

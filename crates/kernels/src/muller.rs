@@ -1,6 +1,10 @@
 //! The three kernels of Müller, Charypar & Gross 2003 (paper.md, "Kernels in 3D").
 
-use crate::{checked_support, KernelError, KernelGradient, KernelLaplacian, SmoothingKernel};
+use crate::error::KernelError;
+use crate::kernel::checked_support;
+use crate::kernel::KernelGradient;
+use crate::kernel::KernelLaplacian;
+use crate::kernel::SmoothingKernel;
 use glam::Vec4;
 use std::f64::consts::PI;
 
@@ -225,7 +229,7 @@ impl Spiky {
     /// [`KernelGradient::gradient_factor_r2`] of four squared distances.
     #[inline(always)]
     pub fn gradient_factor_r2_x4(&self, r2: Vec4) -> Vec4 {
-        let r = crate::sqrt_x4(r2.max(Vec4::ZERO));
+        let r = crate::kernel::sqrt_x4(r2.max(Vec4::ZERO));
         let x = Vec4::splat(self.h) - r;
         let g = Vec4::splat(self.gradient_coeff) * (x * x) / r;
         let inside = r2.cmplt(Vec4::splat(self.h2)) & r2.cmpgt(Vec4::ZERO);
@@ -237,7 +241,7 @@ impl Viscosity {
     /// [`KernelLaplacian::laplacian_r2`] of four squared distances.
     #[inline(always)]
     pub fn laplacian_r2_x4(&self, r2: Vec4) -> Vec4 {
-        let x = (Vec4::splat(self.h) - crate::sqrt_x4(r2.max(Vec4::ZERO))).max(Vec4::ZERO);
+        let x = (Vec4::splat(self.h) - crate::kernel::sqrt_x4(r2.max(Vec4::ZERO))).max(Vec4::ZERO);
         let l = Vec4::splat(self.laplacian_coeff) * x;
         Vec4::select(r2.cmplt(Vec4::splat(self.h2)), l, Vec4::ZERO)
     }

@@ -2,6 +2,7 @@
 //! bitwise antisymmetry of the gradient, and consistency of ∇W and ∇²W with finite differences.
 
 use super::*;
+use glam::Vec3;
 use proptest::prelude::*;
 
 /// ∫ W dV = 4π ∫₀ʰ W(r) r² dr by composite 5-point Gauss–Legendre quadrature in `f64` over

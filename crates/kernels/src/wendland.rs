@@ -1,6 +1,9 @@
 //! The Wendland C2 kernel (Wendland 1995; Dehnen & Aly 2012) in 3D with support radius `h`.
 
-use crate::{checked_support, KernelError, KernelGradient, SmoothingKernel};
+use crate::error::KernelError;
+use crate::kernel::checked_support;
+use crate::kernel::KernelGradient;
+use crate::kernel::SmoothingKernel;
 use std::f64::consts::PI;
 
 /// Wendland C2: `W = 21/(2π h³) (1 − q)⁴ (1 + 4q)`, `q = r/h < 1`.

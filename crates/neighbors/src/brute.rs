@@ -1,6 +1,10 @@
 //! The O(N·M) reference search that the grid search is tested against.
 
-use crate::{distance2, first_non_finite, NeighborList, PairFilter, SearchError};
+use crate::error::SearchError;
+use crate::filter::PairFilter;
+use crate::list::NeighborList;
+use crate::points::distance2;
+use crate::points::first_non_finite;
 use glam::Vec3;
 use rayon::prelude::*;
 

@@ -1,6 +1,6 @@
 //! Excluded-pair lists: the spring-aware part of the search.
 
-use crate::SearchError;
+use crate::error::SearchError;
 
 /// A symmetric set of excluded pairs within one point set, stored as CSR: for each particle,
 /// the ascending list of particles it must never be a neighbour of (its spring partners).

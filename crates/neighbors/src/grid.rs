@@ -1,6 +1,8 @@
 //! Grid geometry and the per-set bucket table built by counting sort.
 
-use crate::{distance2, first_non_finite, SearchError};
+use crate::error::SearchError;
+use crate::points::distance2;
+use crate::points::first_non_finite;
 use glam::Vec3;
 use rayon::prelude::*;
 

@@ -1,6 +1,7 @@
 //! CSR neighbour lists.
 
-use crate::{ChunkSet, CHUNK};
+use crate::chunks::ChunkSet;
+use crate::chunks::CHUNK;
 
 /// Neighbour lists in compressed-sparse-row form: the neighbours of query particle `i` are
 /// `indices[offsets[i]..offsets[i + 1]]`, ascending, as indices into the target set.

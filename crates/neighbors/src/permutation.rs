@@ -1,6 +1,7 @@
 //! Reordering permutations applied to all of a set's SoA arrays at once.
 
-use crate::{first_non_finite, SearchError};
+use crate::error::SearchError;
+use crate::points::first_non_finite;
 use glam::Vec3;
 
 /// An array that can be reordered by a [`Permutation`] (implemented for `Vec<T>`).

@@ -1,6 +1,7 @@
 //! The grid search against the brute-force oracle, and the robustness cases.
 
 use super::*;
+use glam::Vec3;
 use proptest::prelude::*;
 
 /// Runs the grid search on `sets` with every set searching every set and `filters` applied,

@@ -3,7 +3,11 @@
 //! name. The solvers check their inputs again (typed errors, never a panic); this layer makes
 //! the message point at the file.
 
-use crate::{BodyShape, Scene, SceneError};
+use crate::error::SceneError;
+use crate::model::{
+    BodySettings, BodyShape, CouplingSettings, RenderSettings, Scene, TankSettings,
+};
+use glam::Vec3;
 use springsph_fluid::{FluidError, TimeStepPolicy};
 
 /// Most particles (fluid, walls and body together) a scene may ask for: about 6 GB of state
@@ -89,7 +93,7 @@ impl Scene {
         non_negative("settle_damping", f64::from(self.settle_damping))?;
         positive("output.fps", self.output.fps)?;
         if let Some(r) = &self.output.render {
-            r.validate()?;
+            validate_render(r)?;
         }
         self.fluid.validate().map_err(|e| fluid_key(e, self))?;
         let d = self.fluid.particle_spacing;
@@ -101,160 +105,11 @@ impl Scene {
                 "must be at most 5 × fluid.particle_spacing (2 × is usual; neighbour lists grow with its cube)",
             ));
         }
-
-        let tank = &self.tank;
-        ordered_box("tank", tank.min, tank.max)?;
-        if tank.wall_layers == 0 {
-            return Err(invalid(
-                "tank.wall_layers",
-                0,
-                "must be at least 1 (the walls hold the water)",
-            ));
-        }
-        non_negative("tank.floor_friction", f64::from(tank.floor_friction))?;
-        non_negative("tank.side_friction", f64::from(tank.side_friction))?;
-        let water = &self.water;
-        ordered_box("water", water.min, water.max)?;
-        if !inside(water.min, water.max, tank.min, tank.max) {
-            return Err(invalid(
-                "water",
-                format!("{:?}..{:?}", water.min, water.max),
-                &format!("must lie inside the tank {:?}..{:?}", tank.min, tank.max),
-            ));
-        }
-        let extent = |lo: [f32; 3], hi: [f32; 3], k: usize| f64::from(hi[k] - lo[k]);
-        let d64 = f64::from(d);
-        let water_count: f64 = (0..3)
-            .map(|k| (extent(water.min, water.max, k) / d64).floor())
-            .product();
-        if water_count < 1.0 {
-            return Err(invalid(
-                "water",
-                format!("{:?}..{:?}", water.min, water.max),
-                "holds no fluid particle at fluid.particle_spacing: make it at least one spacing on every axis",
-            ));
-        }
-        let [a, b, c] = [0, 1, 2].map(|k| extent(tank.min, tank.max, k));
-        let wall_count = 2.0 * (a * b + b * c + c * a) * f64::from(tank.wall_layers) / (d64 * d64);
-        let mut total = water_count + wall_count;
-
+        let mut total = validate_tank_and_water(self)?;
         if let Some(body) = &self.body {
-            let l0 = body.spacing;
-            positive("body.spacing", f64::from(l0))?;
-            positive("body.specific_gravity", f64::from(body.specific_gravity))?;
-            non_negative("body.stiffness", f64::from(body.stiffness))?;
-            non_negative("body.damping", f64::from(body.damping))?;
-            positive("body.connection_radius", f64::from(body.connection_radius))?;
-            // A multiple of the spacing: below 1 no spring joins neighbours, and the springs
-            // per particle grow with its cube.
-            if !(1.0..=8.0).contains(&body.connection_radius) {
-                return Err(invalid(
-                    "body.connection_radius",
-                    body.connection_radius,
-                    "must be in [1, 8] (a multiple of body.spacing)",
-                ));
-            }
-            let (lo, hi, count) = match &body.shape {
-                BodyShape::Sheet {
-                    min,
-                    nx,
-                    nz,
-                    layers,
-                } => {
-                    finite3("body.shape.sheet.min", *min)?;
-                    if *nx < 2 || *nz < 2 || *layers < 1 {
-                        return Err(invalid(
-                            "body.shape.sheet",
-                            format!("nx = {nx}, nz = {nz}, layers = {layers}"),
-                            "needs nx, nz >= 2 and layers >= 1",
-                        ));
-                    }
-                    let size = |n: usize| (n - 1) as f32 * l0;
-                    let hi = [
-                        min[0] + size(*nx),
-                        min[1] + size(*layers),
-                        min[2] + size(*nz),
-                    ];
-                    let count = (*nx as f64) * (*nz as f64) * (*layers as f64);
-                    (*min, hi, count)
-                }
-                BodyShape::Box { min, counts } => {
-                    finite3("body.shape.box.min", *min)?;
-                    if counts.iter().any(|&n| n < 2) {
-                        return Err(invalid(
-                            "body.shape.box.counts",
-                            format!("{counts:?}"),
-                            "needs at least 2 particles on every axis",
-                        ));
-                    }
-                    let hi = [0, 1, 2].map(|k| min[k] + (counts[k] - 1) as f32 * l0);
-                    let count = counts.iter().map(|&n| n as f64).product();
-                    (*min, hi, count)
-                }
-                BodyShape::Bell { centre, radius } => {
-                    finite3("body.shape.bell.centre", *centre)?;
-                    positive("body.shape.bell.radius", f64::from(*radius))?;
-                    if *radius < 2.0 * l0 {
-                        return Err(invalid(
-                            "body.shape.bell.radius",
-                            radius,
-                            "must be at least 2 × body.spacing",
-                        ));
-                    }
-                    let lo = [centre[0] - radius, centre[1], centre[2] - radius];
-                    let hi = [centre[0] + radius, centre[1] + radius, centre[2] + radius];
-                    let r = f64::from(*radius / l0);
-                    (lo, hi, 2.0 * std::f64::consts::PI * r * r)
-                }
-            };
-            if !inside(lo, hi, tank.min, tank.max) {
-                return Err(invalid(
-                    "body.shape",
-                    format!("{lo:?}..{hi:?}"),
-                    &format!(
-                        "the body must lie inside the tank {:?}..{:?}",
-                        tank.min, tank.max
-                    ),
-                ));
-            }
-            total += count;
-            if let Some(p) = &body.pulse {
-                positive("body.pulse.period", p.period)?;
-                if !(p.contraction.is_finite() && (0.0..1.0).contains(&p.contraction)) {
-                    return Err(invalid(
-                        "body.pulse.contraction",
-                        p.contraction,
-                        "must be in [0, 1): the share of the rest length taken away",
-                    ));
-                }
-                if !(p.contract_fraction.is_finite()
-                    && p.contract_fraction > 0.0
-                    && p.contract_fraction < 1.0)
-                {
-                    return Err(invalid(
-                        "body.pulse.contract_fraction",
-                        p.contract_fraction,
-                        "must be in (0, 1): the share of the period spent contracting",
-                    ));
-                }
-            }
+            total += validate_body(body, &self.tank)?;
         }
-        let coupling = &self.coupling;
-        positive(
-            "coupling.min_length_ratio_density",
-            f64::from(coupling.min_length_ratio_density),
-        )?;
-        positive(
-            "coupling.max_length_ratio_density",
-            f64::from(coupling.max_length_ratio_density),
-        )?;
-        if coupling.min_length_ratio_density > coupling.max_length_ratio_density {
-            return Err(invalid(
-                "coupling.min_length_ratio_density",
-                coupling.min_length_ratio_density,
-                "must not exceed coupling.max_length_ratio_density",
-            ));
-        }
+        validate_coupling(&self.coupling)?;
         if total > MAX_PARTICLES as f64 {
             return Err(invalid(
                 "fluid.particle_spacing",
@@ -268,9 +123,197 @@ impl Scene {
     }
 }
 
+/// The picture settings: a sane picture size, field of view and camera.
+fn validate_render(r: &RenderSettings) -> Result<(), SceneError> {
+    let ok = r.width > 0
+        && r.height > 0
+        && r.width <= 8192
+        && r.height <= 8192
+        && r.fov_deg > 1.0
+        && r.fov_deg < 170.0
+        && Vec3::from_array(r.eye).is_finite()
+        && Vec3::from_array(r.target).is_finite()
+        && Vec3::from_array(r.eye) != Vec3::from_array(r.target);
+    if ok {
+        Ok(())
+    } else {
+        Err(SceneError::Invalid(
+            "output.render: width and height 1–8192, fov_deg in (1, 170), eye ≠ target".into(),
+        ))
+    }
+}
+
+/// The tank and the water in it; returns about how many fluid and wall particles they make.
+fn validate_tank_and_water(scene: &Scene) -> Result<f64, SceneError> {
+    let d = scene.fluid.particle_spacing;
+    let tank = &scene.tank;
+    ordered_box("tank", tank.min, tank.max)?;
+    if tank.wall_layers == 0 {
+        return Err(invalid(
+            "tank.wall_layers",
+            0,
+            "must be at least 1 (the walls hold the water)",
+        ));
+    }
+    non_negative("tank.floor_friction", f64::from(tank.floor_friction))?;
+    non_negative("tank.side_friction", f64::from(tank.side_friction))?;
+    let water = &scene.water;
+    ordered_box("water", water.min, water.max)?;
+    if !inside(water.min, water.max, tank.min, tank.max) {
+        return Err(invalid(
+            "water",
+            format!("{:?}..{:?}", water.min, water.max),
+            &format!("must lie inside the tank {:?}..{:?}", tank.min, tank.max),
+        ));
+    }
+    let extent = |lo: [f32; 3], hi: [f32; 3], k: usize| f64::from(hi[k] - lo[k]);
+    let d64 = f64::from(d);
+    let water_count: f64 = (0..3)
+        .map(|k| (extent(water.min, water.max, k) / d64).floor())
+        .product();
+    if water_count < 1.0 {
+        return Err(invalid(
+            "water",
+            format!("{:?}..{:?}", water.min, water.max),
+            "holds no fluid particle at fluid.particle_spacing: make it at least one spacing on every axis",
+        ));
+    }
+    let [a, b, c] = [0, 1, 2].map(|k| extent(tank.min, tank.max, k));
+    let wall_count = 2.0 * (a * b + b * c + c * a) * f64::from(tank.wall_layers) / (d64 * d64);
+    Ok(water_count + wall_count)
+}
+
+/// The body's own values, its extent inside the tank and its pulse; returns about how many
+/// particles it has.
+fn validate_body(body: &BodySettings, tank: &TankSettings) -> Result<f64, SceneError> {
+    positive("body.spacing", f64::from(body.spacing))?;
+    positive("body.specific_gravity", f64::from(body.specific_gravity))?;
+    non_negative("body.stiffness", f64::from(body.stiffness))?;
+    non_negative("body.damping", f64::from(body.damping))?;
+    positive("body.connection_radius", f64::from(body.connection_radius))?;
+    // A multiple of the spacing: below 1 no spring joins neighbours, and the springs
+    // per particle grow with its cube.
+    if !(1.0..=8.0).contains(&body.connection_radius) {
+        return Err(invalid(
+            "body.connection_radius",
+            body.connection_radius,
+            "must be in [1, 8] (a multiple of body.spacing)",
+        ));
+    }
+    let (lo, hi, count) = body_extent(&body.shape, body.spacing)?;
+    if !inside(lo, hi, tank.min, tank.max) {
+        return Err(invalid(
+            "body.shape",
+            format!("{lo:?}..{hi:?}"),
+            &format!(
+                "the body must lie inside the tank {:?}..{:?}",
+                tank.min, tank.max
+            ),
+        ));
+    }
+    if let Some(p) = &body.pulse {
+        positive("body.pulse.period", p.period)?;
+        if !(p.contraction.is_finite() && (0.0..1.0).contains(&p.contraction)) {
+            return Err(invalid(
+                "body.pulse.contraction",
+                p.contraction,
+                "must be in [0, 1): the share of the rest length taken away",
+            ));
+        }
+        if !(p.contract_fraction.is_finite()
+            && p.contract_fraction > 0.0
+            && p.contract_fraction < 1.0)
+        {
+            return Err(invalid(
+                "body.pulse.contract_fraction",
+                p.contract_fraction,
+                "must be in (0, 1): the share of the period spent contracting",
+            ));
+        }
+    }
+    Ok(count)
+}
+
+/// The bounding box of a body's particle centres and about how many particles it has.
+fn body_extent(shape: &BodyShape, l0: f32) -> Result<([f32; 3], [f32; 3], f64), SceneError> {
+    match shape {
+        BodyShape::Sheet {
+            min,
+            nx,
+            nz,
+            layers,
+        } => {
+            finite3("body.shape.sheet.min", *min)?;
+            if *nx < 2 || *nz < 2 || *layers < 1 {
+                return Err(invalid(
+                    "body.shape.sheet",
+                    format!("nx = {nx}, nz = {nz}, layers = {layers}"),
+                    "needs nx, nz >= 2 and layers >= 1",
+                ));
+            }
+            let size = |n: usize| (n - 1) as f32 * l0;
+            let hi = [
+                min[0] + size(*nx),
+                min[1] + size(*layers),
+                min[2] + size(*nz),
+            ];
+            let count = (*nx as f64) * (*nz as f64) * (*layers as f64);
+            Ok((*min, hi, count))
+        }
+        BodyShape::Box { min, counts } => {
+            finite3("body.shape.box.min", *min)?;
+            if counts.iter().any(|&n| n < 2) {
+                return Err(invalid(
+                    "body.shape.box.counts",
+                    format!("{counts:?}"),
+                    "needs at least 2 particles on every axis",
+                ));
+            }
+            let hi = [0, 1, 2].map(|k| min[k] + (counts[k] - 1) as f32 * l0);
+            let count = counts.iter().map(|&n| n as f64).product();
+            Ok((*min, hi, count))
+        }
+        BodyShape::Bell { centre, radius } => {
+            finite3("body.shape.bell.centre", *centre)?;
+            positive("body.shape.bell.radius", f64::from(*radius))?;
+            if *radius < 2.0 * l0 {
+                return Err(invalid(
+                    "body.shape.bell.radius",
+                    radius,
+                    "must be at least 2 × body.spacing",
+                ));
+            }
+            let lo = [centre[0] - radius, centre[1], centre[2] - radius];
+            let hi = [centre[0] + radius, centre[1] + radius, centre[2] + radius];
+            let r = f64::from(*radius / l0);
+            Ok((lo, hi, 2.0 * std::f64::consts::PI * r * r))
+        }
+    }
+}
+
+/// The clamps of the length-ratio density.
+fn validate_coupling(coupling: &CouplingSettings) -> Result<(), SceneError> {
+    positive(
+        "coupling.min_length_ratio_density",
+        f64::from(coupling.min_length_ratio_density),
+    )?;
+    positive(
+        "coupling.max_length_ratio_density",
+        f64::from(coupling.max_length_ratio_density),
+    )?;
+    if coupling.min_length_ratio_density > coupling.max_length_ratio_density {
+        return Err(invalid(
+            "coupling.min_length_ratio_density",
+            coupling.min_length_ratio_density,
+            "must not exceed coupling.max_length_ratio_density",
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
-    use crate::builtin;
+    use crate::builtin::{builtin, builtin_names};
 
     fn error(name: &str, set: &str) -> String {
         let scene = builtin(name).unwrap().with_override(set).unwrap();
@@ -279,7 +322,7 @@ mod tests {
 
     #[test]
     fn every_builtin_scene_is_valid() {
-        for name in crate::builtin_names() {
+        for name in builtin_names() {
             builtin(name).unwrap().validate().unwrap();
         }
     }

@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use springsph_fluid::TimeStepPolicy;
-use springsph_scenes::{builtin, builtin_names, load_scene, run, RunOptions, Scene};
+use springsph_scenes::{builtin, builtin_names, run, RunOptions, Scene};
 
 /// Every numeric leaf of the scene's TOML, as a dotted key with its value.
 fn numeric_keys(scene: &Scene) -> Vec<(String, f64)> {
@@ -93,12 +93,7 @@ proptest! {
         for m in &mutations {
             text = apply(&text, m);
         }
-        let dir = std::env::temp_dir().join(format!("springsph-fuzz-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("mutated.toml");
-        std::fs::write(&path, &text).unwrap();
-        let loaded = load_scene(path.to_str().unwrap());
-        let _ = std::fs::remove_dir_all(&dir);
+        let loaded = Scene::from_toml(&text, "mutated.toml");
         match loaded {
             Ok(parsed) => {
                 // Valid or not, the check returns.
@@ -147,9 +142,6 @@ proptest! {
             .with_override(&format!("duration={duration}")).unwrap()
             .with_override("settle_time=0").unwrap()
             .with_override("output.frames=false").unwrap();
-        let dir = std::env::temp_dir().join(format!("springsph-fuzz-run-{}", std::process::id()));
-        let options = RunOptions { force: true, ..RunOptions::new(&dir) };
-        let _ = run(&short, &options, &mut |_| {});
-        let _ = std::fs::remove_dir_all(&dir);
+        let _ = run(&short, &RunOptions::default(), &mut []);
     }
 }

@@ -6,13 +6,6 @@
 //! scenes at twice their default durations are in `validation.rs`.)
 
 use springsph_scenes::{builtin, run, RunOptions, Scene, Summary};
-use std::path::PathBuf;
-
-fn temp_out(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("springsph-hard-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
 
 fn with(scene: Scene, overrides: &[&str]) -> Scene {
     overrides.iter().fold(scene, |s, o| {
@@ -22,21 +15,15 @@ fn with(scene: Scene, overrides: &[&str]) -> Scene {
 
 /// Runs `scene`; returns its summary and the largest fluid kinetic energy over its frames.
 fn run_scene(scene: &Scene, name: &str) -> (Summary, f64) {
-    let out = temp_out(name);
-    let summary =
-        run(scene, &RunOptions::new(&out), &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let k = header
-        .iter()
-        .position(|h| *h == "kinetic_energy_j")
-        .unwrap();
-    let max_energy = lines
-        .map(|l| l.split(',').nth(k).unwrap().parse::<f64>().unwrap())
+    let finished =
+        run(scene, &RunOptions::default(), &mut []).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let max_energy = finished
+        .metrics
+        .column("kinetic_energy_j")
+        .unwrap()
+        .into_iter()
         .fold(0.0, f64::max);
-    let _ = std::fs::remove_dir_all(&out);
-    (summary, max_energy)
+    (finished.summary, max_energy)
 }
 
 /// Energy the scene can release at most: all its fluid and body mass falling the tank's
@@ -65,9 +52,10 @@ fn assert_sound(scene: &Scene, summary: &Summary, max_energy: f64) {
 }
 
 fn metric(summary: &Summary, key: &str) -> f64 {
-    summary.metrics[key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("{key}: {:?}", summary.metrics.get(key)))
+    summary
+        .metrics
+        .number(key)
+        .unwrap_or_else(|| panic!("{key}: {:?}", summary.metrics.to_json().get(key)))
 }
 
 #[test]

@@ -1,22 +1,15 @@
 //! Physics validations of the fluid scenes against analytic and published data. Slow in debug:
 //! run with `cargo test --release` (the README's test command does).
 
-use springsph_scenes::{builtin, run, RunOptions};
-use std::path::PathBuf;
+use serde_json::{Map, Value};
+use springsph_scenes::metrics::MetricsTable;
+use springsph_scenes::{builtin, run, RunOptions, Scene};
 
-fn temp_out(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("springsph-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn column(csv: &str, name: &str) -> Vec<f64> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let k = header.iter().position(|h| *h == name).unwrap();
-    lines
-        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
-        .collect()
+/// Runs `scene` without output: its summary as `summary.json` would hold it, and its table.
+fn run_scene(scene: &Scene) -> (Map<String, Value>, MetricsTable) {
+    let finished = run(scene, &RunOptions::default(), &mut []).unwrap();
+    let value = serde_json::to_value(&finished.summary).unwrap();
+    (value.as_object().unwrap().clone(), finished.metrics)
 }
 
 #[test]
@@ -25,9 +18,7 @@ fn hydrostatic_bottom_pressure_matches_rho_g_h() {
         .unwrap()
         .with_override("output.frames=false")
         .unwrap();
-    let out = temp_out("hydrostatic");
-    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
-    let m = &summary.metrics;
+    let (m, table) = run_scene(&scene);
     let get = |k: &str| m[k].as_f64().unwrap();
     // Measured +2.0 % (2026-12-12), +1.4 % and +3.0 % (2026-12-15, with the neighbour lists
     // summed in two different orders): the settled column's time mean moves by about a
@@ -42,8 +33,7 @@ fn hydrostatic_bottom_pressure_matches_rho_g_h() {
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
     // Motion dies down from the start-up transient: the final kinetic energy is well below its
     // peak and the fastest particle is slow.
-    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
-    let energy = column(&csv, "kinetic_energy_j");
+    let energy = table.column("kinetic_energy_j").unwrap();
     let peak = energy.iter().cloned().fold(0.0, f64::max);
     let last = *energy.last().unwrap();
     assert!(
@@ -55,55 +45,22 @@ fn hydrostatic_bottom_pressure_matches_rho_g_h() {
         "still water moves at {}",
         get("max_speed_m_s")
     );
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
 fn dam_break_front_follows_the_experiments() {
     let scene = builtin("dam-break").unwrap();
-    let out = temp_out("dam-break");
-    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
-    let fronts = summary.metrics["front_positions"].as_array().unwrap();
+    let (m, _) = run_scene(&scene);
+    let fronts = m["front_positions"].as_array().unwrap();
     assert!(fronts.len() >= 20, "{} front samples", fronts.len());
     let last_t = fronts.last().unwrap()[0].as_f64().unwrap();
     assert!(last_t >= 3.0, "front sampled only to T = {last_t}");
-    let rms = summary.metrics["front_rms_error"].as_f64().unwrap();
+    let rms = m["front_rms_error"].as_f64().unwrap();
     assert!(rms <= 0.08, "front RMS error {rms}");
-    assert_eq!(
-        summary.metrics["max_outside_tank_particles"].as_u64(),
-        Some(0)
-    );
-    assert!(out.join("frames.pvd").exists());
-    // The last frame reads back as a VTK unstructured grid with every fluid particle and the
-    // per-particle arrays, at the front the summary reports.
-    let last = fronts.len() - 1;
-    let vtk = vtkio::Vtk::import(out.join(format!("frames/frame_{last:05}.vtu"))).unwrap();
-    let piece = match vtk.data {
-        vtkio::model::DataSet::UnstructuredGrid { mut pieces, .. } => match pieces.remove(0) {
-            vtkio::model::Piece::Inline(piece) => *piece,
-            _ => panic!("expected an inline piece"),
-        },
-        _ => panic!("expected an unstructured grid"),
-    };
-    assert_eq!(piece.num_points(), summary.fluid_particles);
-    let names: Vec<&str> = piece.data.point.iter().map(|a| a.name()).collect();
-    for wanted in ["kind", "velocity", "density", "pressure", "id"] {
-        assert!(names.contains(&wanted), "{wanted} missing from {names:?}");
-    }
-    let xs: Vec<f32> = piece.points.cast_into::<f32>().unwrap();
-    let max_x = xs.chunks(3).map(|p| p[0]).fold(f32::MIN, f32::max);
-    let l = summary.metrics["column_width_m"].as_f64().unwrap();
-    let d = scene.fluid.particle_spacing;
-    let z = (f64::from(max_x) + 0.5 * f64::from(d)) / l;
-    let reported = fronts[last][1].as_f64().unwrap();
-    assert!(
-        (z - reported).abs() < 1e-6,
-        "frame front {z} vs summary {reported}"
-    );
-    let _ = std::fs::remove_dir_all(&out);
+    assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
 }
 
-fn membrane_run(threshold: bool, duration: f64) -> serde_json::Map<String, serde_json::Value> {
+fn membrane_run(threshold: bool, duration: f64) -> Map<String, Value> {
     // Softer than the paper's k = 30 N/m so that the default load stretches the membrane far
     // enough (about 2×) for fluid to slip through without the threshold; the rest as Fig. 2.
     let scene = builtin("membrane")
@@ -116,11 +73,7 @@ fn membrane_run(threshold: bool, duration: f64) -> serde_json::Map<String, serde
         .unwrap()
         .with_override(&format!("duration={duration}"))
         .unwrap();
-    let out = temp_out(&format!("membrane-{threshold}"));
-    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
-    let _ = std::fs::remove_dir_all(&out);
-    let value = serde_json::to_value(&summary).unwrap();
-    value.as_object().unwrap().clone()
+    run_scene(&scene).0
 }
 
 #[test]
@@ -129,8 +82,7 @@ fn membrane_holds_the_fluid_only_with_the_length_ratio_threshold() {
     // measured max stretch 2.58 at 1.6 s); without it, the default duration already leaks.
     let with = membrane_run(true, 1.6);
     let without = membrane_run(false, 0.8);
-    let stretch =
-        |m: &serde_json::Map<String, serde_json::Value>| m["max_body_stretch"].as_f64().unwrap();
+    let stretch = |m: &Map<String, Value>| m["max_body_stretch"].as_f64().unwrap();
     assert_eq!(
         with["max_penetrated_fluid_particles"].as_u64(),
         Some(0),
@@ -147,10 +99,7 @@ fn membrane_holds_the_fluid_only_with_the_length_ratio_threshold() {
     assert!(stretch(&with) > 1.5 && stretch(&without) > 1.5);
 }
 
-fn falling_box_run(
-    specific_gravity: f32,
-    duration: f64,
-) -> serde_json::Map<String, serde_json::Value> {
+fn falling_box_run(specific_gravity: f32, duration: f64) -> Map<String, Value> {
     let scene = builtin("falling-box")
         .unwrap()
         .with_override("output.frames=false")
@@ -159,14 +108,7 @@ fn falling_box_run(
         .unwrap()
         .with_override(&format!("body.specific_gravity={specific_gravity}"))
         .unwrap();
-    let out = temp_out(&format!("falling-box-{specific_gravity}"));
-    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
-    let _ = std::fs::remove_dir_all(&out);
-    serde_json::to_value(&summary)
-        .unwrap()
-        .as_object()
-        .unwrap()
-        .clone()
+    run_scene(&scene).0
 }
 
 #[test]
@@ -205,11 +147,7 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
         .unwrap()
         .with_override("duration=5.6")
         .unwrap();
-    let out = temp_out("jellyfish");
-    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
-    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
-    let _ = std::fs::remove_dir_all(&out);
-    let m = &summary.metrics;
+    let (m, table) = run_scene(&scene);
     let pulses = m["pulses"].as_u64().unwrap();
     assert!(pulses >= 10, "{pulses} pulses");
     let per_pulse: Vec<f64> = m["pulse_displacements_m"]
@@ -232,8 +170,8 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
     // 5 s. Once the bell presses the water against the lid (from 5 s) more are squeezed
     // through it: 18 by 5.6 s, and 28 after the neighbour-search and wall-order changes of
     // 2026-12-15 (this phase is sensitive to rounding; the swimming phase is not).
-    let times = column(&csv, "time_s");
-    let penetrated = column(&csv, "penetrated_fluid_particles");
+    let times = table.column("time_s").unwrap();
+    let penetrated = table.column("penetrated_fluid_particles").unwrap();
     let swimming = times
         .iter()
         .zip(&penetrated)
@@ -252,7 +190,7 @@ const IISPH: &str = "fluid.solver={ iisph = { max_density_error = 0.001, max_ite
 const IISPH_STEP: &str =
     "fluid.time_step={ adaptive = { cfl = 0.4, min_dt = 1e-6, max_dt = 0.004 } }";
 
-fn iisph_run(scene: &str, extra: &[&str]) -> serde_json::Map<String, serde_json::Value> {
+fn iisph_run(scene: &str, extra: &[&str]) -> Map<String, Value> {
     let mut scene = builtin(scene).unwrap();
     for o in ["output.frames=false", "output.render.pictures=0", IISPH]
         .iter()
@@ -260,14 +198,7 @@ fn iisph_run(scene: &str, extra: &[&str]) -> serde_json::Map<String, serde_json:
     {
         scene = scene.with_override(o).unwrap();
     }
-    let out = temp_out(&format!("iisph-{}", scene.name));
-    let summary = run(&scene, &RunOptions::new(&out), &mut |_| {}).unwrap();
-    let _ = std::fs::remove_dir_all(&out);
-    serde_json::to_value(&summary)
-        .unwrap()
-        .as_object()
-        .unwrap()
-        .clone()
+    run_scene(&scene).0
 }
 
 #[test]

@@ -1,7 +1,10 @@
 //! Forces and time integration of a mass-spring body.
 
+use crate::error::check_positive;
+use crate::error::BodyError;
 use crate::implicit::ImplicitSolver;
-use crate::{check_positive, BodyError, BodyState, Springs};
+use crate::springs::Springs;
+use crate::state::BodyState;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
@@ -360,7 +363,7 @@ impl SoftBody {
             }
         }
         for &r in &snapshot.rest_lengths {
-            crate::check_non_negative("rest_length", r)?;
+            crate::error::check_non_negative("rest_length", r)?;
         }
         if !(snapshot.time.is_finite() && snapshot.time >= 0.0) {
             return Err(BodyError::InvalidParameter {

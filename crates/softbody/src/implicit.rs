@@ -11,7 +11,9 @@
 //! The symbolic factorisation is reused while the springs' endpoints and the fixed flags stay
 //! the same.
 
-use crate::{BodyError, BodyState, Springs};
+use crate::error::BodyError;
+use crate::springs::Springs;
+use crate::state::BodyState;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{

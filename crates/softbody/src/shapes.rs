@@ -1,6 +1,7 @@
 //! Particle layouts for bodies, and masses from a specific gravity.
 
-use crate::{check_positive, BodyError};
+use crate::error::check_positive;
+use crate::error::BodyError;
 use glam::Vec3;
 
 /// Density of water (kg/m³) that specific gravities refer to.

@@ -1,6 +1,8 @@
 //! Springs by connection radius, with a CSR adjacency.
 
-use crate::{check_non_negative, check_positive, BodyError};
+use crate::error::check_non_negative;
+use crate::error::check_positive;
+use crate::error::BodyError;
 use glam::Vec3;
 use springsph_neighbors::NeighborSearch;
 

@@ -1,6 +1,7 @@
 //! The structure-of-arrays body state.
 
-use crate::{check_positive, BodyError};
+use crate::error::check_positive;
+use crate::error::BodyError;
 use glam::Vec3;
 
 /// SoA body particle state; all arrays have one entry per particle.

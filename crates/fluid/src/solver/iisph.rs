@@ -13,105 +13,22 @@
 //! by `p_i ← max(0, p_i + ω (s_i − (A p)_i) / a_ii)` with the diagonal
 //! `a_ii = −Δt²/ρ_i² [(Σ_j m_j ∇W_ij + B_i)·(Σ_j m_j ∇W_ij + 2 B_i) + m_i Σ_j m_j |∇W_ij|²]`,
 //! warm-started from half the last step's pressure, and, unless the solver's `spectral_radius`
-//! is 0, accelerated by Chebyshev extrapolation ([`ChebyshevWeights`]): measured on `box-drop-iisph`
-//! at 0.05 % it takes 6.81 iterations a step on average instead of 16.07.
+//! is 0, accelerated by Chebyshev extrapolation ([`ChebyshevWeights`]; what it saves is in
+//! docs/performance.md).
 
-use super::{
-    add_kernel_terms, add_relative_velocity_terms, deterministic_sum, gather4, integrate, quads,
-    separations4, FluidSolver, LaneValue, StepReport,
-};
-use crate::partner::PartnerView;
+use super::core::{integrate, FluidSolver, StepReport};
+use super::kernel_set::{Kernels, ScaledCubic};
+use super::lanes::{add_kernel_terms, add_relative_velocity_terms, gather4, quads, separations4};
+use super::scratch::IisphScratch;
+use crate::error::{deterministic_sum, FluidError};
+use crate::params::PressureSolver;
+use crate::partner::{PartnerParticles, PartnerView};
+use crate::state::FluidState;
 use crate::timing::Lap;
-use crate::{FluidError, FluidState, PartnerParticles, PressureSolver};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
-use springsph_kernels::{CubicSpline, KernelGradient, KernelLaplacian, SmoothingKernel};
-
+use springsph_kernels::KernelLaplacian;
 use springsph_neighbors::NeighborList;
-
-/// The cubic spline scaled so that an interior particle of a lattice of spacing `d` sums to
-/// the same density as with poly6 (the kernel the particle masses are calibrated for):
-/// `W = scale · W_cubic`, `∇W = scale · ∇W_cubic`.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct ScaledCubic {
-    kernel: CubicSpline,
-    scale: f32,
-}
-
-impl ScaledCubic {
-    pub(crate) fn matching(
-        poly6: &springsph_kernels::Poly6,
-        support_radius: f32,
-        spacing: f32,
-    ) -> Result<Self, FluidError> {
-        let kernel = CubicSpline::new(support_radius)?;
-        let reach = (support_radius / spacing).ceil() as i32;
-        let (mut sum_cubic, mut sum_poly6) = (0.0f64, 0.0f64);
-        for i in -reach..=reach {
-            for j in -reach..=reach {
-                for k in -reach..=reach {
-                    let r = Vec3::new(i as f32, j as f32, k as f32) * spacing;
-                    sum_cubic += f64::from(kernel.value(r));
-                    sum_poly6 += f64::from(poly6.value(r));
-                }
-            }
-        }
-        Ok(Self {
-            kernel,
-            scale: (sum_poly6 / sum_cubic) as f32,
-        })
-    }
-
-    #[inline(always)]
-    fn value(&self, r: Vec3) -> f32 {
-        self.scale * self.kernel.value(r)
-    }
-
-    #[inline(always)]
-    fn gradient(&self, r: Vec3) -> Vec3 {
-        self.kernel.gradient(r) * self.scale
-    }
-}
-
-impl LaneValue for ScaledCubic {
-    #[inline(always)]
-    fn values4(&self, r2: Vec4) -> Vec4 {
-        Vec4::splat(self.scale) * self.kernel.value_r2_x4(r2)
-    }
-
-    #[inline(always)]
-    fn value1(&self, r: Vec3) -> f32 {
-        self.value(r)
-    }
-}
-
-/// Buffers of the IISPH step, reused from step to step.
-#[derive(Debug, Default)]
-pub(crate) struct IisphScratch {
-    /// Advected velocities `v*` (m/s).
-    advected: Vec<Vec3>,
-    /// Source terms `s_i` (kg/m³).
-    source: Vec<f32>,
-    /// Diagonal `a_ii` (kg/m³ per Pa).
-    diagonal: Vec<f32>,
-    /// `B_i = Σ_k ψ_k ∇W_ik` over walls and partners (kg/m⁴).
-    boundary_gradient: Vec<Vec3>,
-    /// Pressure accelerations `a^p` (m/s²).
-    pressure_acceleration: Vec<Vec3>,
-    /// The iterate `p` (Pa).
-    pressure: Vec<f32>,
-    /// The iterate before `pressure` (Pa), for the Chebyshev extrapolation.
-    previous_pressure: Vec<f32>,
-    /// Per-particle compression of the last iteration.
-    compression: Vec<f32>,
-    /// Partner masses as IISPH boundaries: `ψ_b ρ0/ρ0_b` (kg).
-    partner_psi: Vec<f32>,
-    /// `∇W_ij` of every fluid pair, aligned with the fluid neighbour list's indices:
-    /// computed once per step, read by every iteration.
-    gradients: Vec<Vec3>,
-    /// `p/ρ²` of the current iterate.
-    pressure_over_density2: Vec<f32>,
-}
 
 /// Fills `out[k]` with `∇W_ij` for each pair `k = (i, j)` of `list` whose query `i` lies in
 /// `queries`, `out` being that range's part of the list's index array. Splits the work by
@@ -313,9 +230,9 @@ impl FluidSolver {
 
 /// The solver's fixed parts the passes read.
 struct Context<'a> {
-    params: &'a crate::FluidParams,
-    kernels: &'a super::Kernels,
-    boundary: &'a crate::Boundary,
+    params: &'a crate::params::FluidParams,
+    kernels: &'a Kernels,
+    boundary: &'a crate::boundary::Boundary,
 }
 
 /// Gravity, viscosity (fluid and partners) and wall friction: written into the state's

@@ -2,7 +2,9 @@
 //! an uninterrupted one, runs are deterministic, and a blow-up stops with a clear error and
 //! the last good state.
 
-use springsph_scenes::{builtin, run, RunOptions, SceneError};
+use springsph::commands::run::{run_into, Target};
+use springsph::CliError;
+use springsph_scenes::{builtin, SceneError};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -182,11 +184,11 @@ fn the_same_scene_gives_bit_identical_frames_on_one_and_two_threads() {
     let mut dirs = Vec::new();
     for (k, threads) in [1, 2, 2].into_iter().enumerate() {
         let dir = temp_dir(&format!("determinism-{k}"));
-        let options = RunOptions {
+        let target = Target {
             threads: Some(threads),
-            ..RunOptions::new(&dir)
+            ..Target::new(&dir)
         };
-        run(&scene, &options, &mut |_| {}).unwrap();
+        run_into(&scene, &target, &mut |_| {}).unwrap();
         dirs.push(dir);
     }
     let reference = files(&dirs[0], &["summary.json"]);
@@ -211,10 +213,10 @@ fn a_blow_up_stops_the_run_with_the_particle_and_keeps_the_last_good_state() {
         .with_override("fluid.time_step={fixed={dt=0.004}}")
         .unwrap();
     let dir = temp_dir("blow-up");
-    let result = run(&scene, &RunOptions::new(&dir), &mut |_| {});
-    let Err(SceneError::BlowUp {
+    let result = run_into(&scene, &Target::new(&dir), &mut |_| {});
+    let Err(CliError::Scene(SceneError::BlowUp {
         step, kind, what, ..
-    }) = &result
+    })) = &result
     else {
         panic!("expected a blow-up, got {result:?}");
     };

@@ -1,16 +1,70 @@
-//! The speed-against-error sweep (`springsph bench`): `dam-break`, `hydrostatic` and
+//! `springsph bench`: the speed-against-error sweep: `dam-break`, `hydrostatic` and
 //! `membrane` at several resolutions, with each pressure solver and time-step policy, each run
 //! timed by the runner and scored by the scene's own error measures. Writes
 //! `speed-vs-error.csv`, `speed-vs-error.md` and plots of wall time per simulated second
 //! against each error.
 
-use crate::plots::{draw_both, Series};
-use crate::runner::{run, Progress, RunOptions, Summary};
-use crate::{builtin, SceneError};
+use super::run::{run_into, Target};
+use crate::error::CliError;
+use crate::terminal::report;
+use indicatif::ProgressBar;
 use serde::Serialize;
-use serde_json::Value;
+use springsph_fluid::{PressureSolver, TimeStepPolicy, DEFAULT_SPECTRAL_RADIUS};
+use springsph_io::{read_csv, write_bytes, OutputError, OutputFolder};
+use springsph_pictures::plots::{draw_both, Series};
+use springsph_scenes::metrics::KindReport;
+use springsph_scenes::{builtin, Progress, Scene, Summary};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+/// One change a sweep case makes to its built-in scene.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Edit {
+    /// Particle spacing d and support radius 2d (m).
+    Spacing(f64),
+    /// The dam-break at column width L/`divisions` (L = 0.146 m): spacing d, support 2d, a
+    /// slab 6d deep.
+    DamBreakResolution(u32),
+    /// The pressure solver.
+    Solver(PressureSolver),
+    /// The time-step policy.
+    TimeStep(TimeStepPolicy),
+    /// The neighbour search's skin, as a multiple of the support radius.
+    SearchSkin(f32),
+    /// The fluid's sound speed (m/s).
+    SoundSpeed(f32),
+    /// The body's spring stiffness (N/m).
+    BodyStiffness(f32),
+}
+
+impl Edit {
+    /// Applies the change. Lengths are computed in `f64` and rounded to `f32` once, as a scene
+    /// file's values are.
+    pub fn apply(&self, scene: &mut Scene) {
+        match *self {
+            Edit::Spacing(d) => {
+                scene.fluid.particle_spacing = d as f32;
+                scene.fluid.support_radius = (2.0 * d) as f32;
+            }
+            Edit::DamBreakResolution(divisions) => {
+                let d = 0.146 / f64::from(divisions);
+                Edit::Spacing(d).apply(scene);
+                let depth = (6.0 * d) as f32;
+                scene.tank.max = [0.584f64 as f32, 0.4f64 as f32, depth];
+                scene.water.max = [0.146f64 as f32, 0.292f64 as f32, depth];
+            }
+            Edit::Solver(solver) => scene.fluid.solver = solver,
+            Edit::TimeStep(policy) => scene.fluid.time_step = policy,
+            Edit::SearchSkin(skin) => scene.fluid.search_skin = skin,
+            Edit::SoundSpeed(c) => scene.fluid.sound_speed = c,
+            Edit::BodyStiffness(k) => {
+                if let Some(body) = &mut scene.body {
+                    body.stiffness = k;
+                }
+            }
+        }
+    }
+}
 
 /// One run of the sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,8 +77,8 @@ pub struct Case {
     pub solver: String,
     /// Time-step policy label (e.g. `adaptive`, `fixed 2 ms`).
     pub policy: String,
-    /// The overrides that make it from the built-in scene.
-    pub overrides: Vec<String>,
+    /// The changes that make it from the built-in scene.
+    pub edits: Vec<Edit>,
 }
 
 impl Case {
@@ -46,116 +100,128 @@ impl Case {
     }
 }
 
-/// IISPH at `tolerance` with the default Chebyshev acceleration, without a search skin (its
-/// steps move particles past one nearly every step: measured on dam-break L/20, 2.0-2.7 ms of
-/// search a step without, 4.0-4.1 ms with 0.2 h, rescanning at 98 % of the steps; since the
-/// search falls back to bare scans by itself there, 2.4-2.6 ms with it).
-fn iisph(tolerance: f64) -> String {
-    iisph_with(tolerance, springsph_fluid::DEFAULT_SPECTRAL_RADIUS)
+/// IISPH at `tolerance` with the default Chebyshev acceleration.
+fn iisph(tolerance: f32) -> Edit {
+    iisph_with(tolerance, DEFAULT_SPECTRAL_RADIUS)
 }
 
 /// [`iisph`] with the given Chebyshev spectral radius (0: plain relaxed Jacobi).
-fn iisph_with(tolerance: f64, spectral_radius: f32) -> String {
-    format!(
-        "fluid.solver={{ iisph = {{ max_density_error = {tolerance}, max_iterations = 100, relaxation = 0.5, spectral_radius = {spectral_radius} }} }}"
-    )
+fn iisph_with(tolerance: f32, spectral_radius: f32) -> Edit {
+    Edit::Solver(PressureSolver::Iisph {
+        max_density_error: tolerance,
+        max_iterations: 100,
+        relaxation: 0.5,
+        spectral_radius,
+    })
 }
 
-/// No search skin (for the incompressible runs, see [`iisph`]).
-fn no_skin() -> String {
-    "fluid.search_skin=0".into()
+/// No search skin, for the incompressible runs: their steps move particles past one nearly
+/// every step (see docs/performance.md).
+fn no_skin() -> Edit {
+    Edit::SearchSkin(0.0)
 }
 
-fn adaptive(max_dt: f64) -> String {
-    format!("fluid.time_step={{ adaptive = {{ cfl = 0.4, min_dt = 1e-6, max_dt = {max_dt} }} }}")
+fn adaptive(max_dt: f32) -> Edit {
+    Edit::TimeStep(TimeStepPolicy::Adaptive {
+        cfl: 0.4,
+        min_dt: 1e-6,
+        max_dt,
+    })
 }
 
-fn fixed(dt: f64) -> String {
-    format!("fluid.time_step={{ fixed = {{ dt = {dt} }} }}")
-}
-
-/// Dam-break overrides for a column width of `L/divisions` (L = 0.146 m): spacing, support
-/// radius 2d, slab depth 6d.
-fn dam_break_resolution(divisions: u32) -> Vec<String> {
-    let d = 0.146 / f64::from(divisions);
-    let depth = 6.0 * d;
-    vec![
-        format!("fluid.particle_spacing={d}"),
-        format!("fluid.support_radius={}", 2.0 * d),
-        format!("tank.max=[0.584, 0.4, {depth}]"),
-        format!("water.max=[0.146, 0.292, {depth}]"),
-    ]
+fn fixed(dt: f64) -> Edit {
+    Edit::TimeStep(TimeStepPolicy::Fixed { dt: dt as f32 })
 }
 
 /// The full sweep (about five minutes on two cores).
 pub fn default_cases() -> Vec<Case> {
     let mut cases = Vec::new();
-    let mut add = |scene: &'static str,
-                   resolution: &str,
-                   base: &[String],
-                   solver: &str,
-                   policy: &str,
-                   extra: &[String]| {
-        let mut overrides = base.to_vec();
-        overrides.extend_from_slice(extra);
-        cases.push(Case {
-            scene,
-            resolution: resolution.into(),
-            solver: solver.into(),
-            policy: policy.into(),
-            overrides,
-        });
-    };
+    dam_break_cases(&mut cases);
+    hydrostatic_cases(&mut cases);
+    membrane_cases(&mut cases);
+    cases
+}
+
+/// Appends the case of `scene` at `resolution` (made by `base`) with `solver` and `policy`
+/// (made by `extra`).
+fn add(
+    cases: &mut Vec<Case>,
+    scene: &'static str,
+    (resolution, base): (&str, &[Edit]),
+    solver: &str,
+    policy: &str,
+    extra: &[Edit],
+) {
+    let mut edits = base.to_vec();
+    edits.extend_from_slice(extra);
+    cases.push(Case {
+        scene,
+        resolution: resolution.into(),
+        solver: solver.into(),
+        policy: policy.into(),
+        edits,
+    });
+}
+
+/// The dam-break at L/15, L/20 and L/30.
+fn dam_break_cases(cases: &mut Vec<Case>) {
     for divisions in [15u32, 20, 30] {
         let label = format!("L/{divisions}");
-        let base = dam_break_resolution(divisions);
+        let base = [Edit::DamBreakResolution(divisions)];
         let d = 0.146 / f64::from(divisions);
-        add("dam-break", &label, &base, "WCSPH c=30", "adaptive", &[]);
         add(
+            cases,
             "dam-break",
-            &label,
-            &base,
+            (&label, &base),
+            "WCSPH c=30",
+            "adaptive",
+            &[],
+        );
+        add(
+            cases,
+            "dam-break",
+            (&label, &base),
             "IISPH 0.1%",
             "adaptive",
             &[iisph(0.001), no_skin(), adaptive(0.004)],
         );
         if divisions == 20 {
             add(
+                cases,
                 "dam-break",
-                &label,
-                &base,
+                (&label, &base),
                 "WCSPH c=30",
                 "fixed 0.4d/c",
                 &[fixed(0.4 * d / 30.0)],
             );
             add(
+                cases,
                 "dam-break",
-                &label,
-                &base,
+                (&label, &base),
                 "WCSPH c=60",
                 "adaptive",
-                &["fluid.sound_speed=60".into()],
+                &[Edit::SoundSpeed(60.0)],
             );
             add(
+                cases,
                 "dam-break",
-                &label,
-                &base,
+                (&label, &base),
                 "IISPH 0.05%",
                 "adaptive",
                 &[iisph(0.0005), no_skin(), adaptive(0.004)],
             );
             add(
+                cases,
                 "dam-break",
-                &label,
-                &base,
+                (&label, &base),
                 "IISPH 0.01%",
                 "adaptive",
                 &[iisph(0.0001), no_skin(), adaptive(0.004)],
             );
             add(
+                cases,
                 "dam-break",
-                &label,
-                &base,
+                (&label, &base),
                 "IISPH 0.01% Jacobi",
                 "adaptive",
                 &[iisph_with(0.0001, 0.0), no_skin(), adaptive(0.004)],
@@ -163,82 +229,93 @@ pub fn default_cases() -> Vec<Case> {
         }
         if divisions != 30 {
             add(
+                cases,
                 "dam-break",
-                &label,
-                &base,
+                (&label, &base),
                 "IISPH 0.1%",
                 "fixed 2 ms",
                 &[iisph(0.001), no_skin(), fixed(0.002)],
             );
         }
     }
+}
+
+/// The hydrostatic column at d = 2 cm and 1 cm.
+fn hydrostatic_cases(cases: &mut Vec<Case>) {
     for (label, d) in [("d=2cm", 0.02f64), ("d=1cm", 0.01)] {
-        let base = vec![
-            format!("fluid.particle_spacing={d}"),
-            format!("fluid.support_radius={}", 2.0 * d),
-        ];
-        add("hydrostatic", label, &base, "WCSPH c=50", "adaptive", &[]);
+        let base = [Edit::Spacing(d)];
         add(
+            cases,
             "hydrostatic",
-            label,
-            &base,
+            (label, &base),
+            "WCSPH c=50",
+            "adaptive",
+            &[],
+        );
+        add(
+            cases,
+            "hydrostatic",
+            (label, &base),
             "IISPH 0.1%",
             "adaptive",
             &[iisph(0.001), no_skin(), adaptive(0.004)],
         );
         add(
+            cases,
             "hydrostatic",
-            label,
-            &base,
+            (label, &base),
             "IISPH 0.1%",
             "fixed 4 ms",
             &[iisph(0.001), no_skin(), fixed(0.004)],
         );
         if d == 0.01 {
             add(
+                cases,
                 "hydrostatic",
-                label,
-                &base,
+                (label, &base),
                 "IISPH 0.01%",
                 "adaptive",
                 &[iisph(0.0001), no_skin(), adaptive(0.004)],
             );
             add(
+                cases,
                 "hydrostatic",
-                label,
-                &base,
+                (label, &base),
                 "IISPH 0.01% Jacobi",
                 "adaptive",
                 &[iisph_with(0.0001, 0.0), no_skin(), adaptive(0.004)],
             );
         }
     }
-    let stiffness = vec!["body.stiffness=5".to_string()];
+}
+
+/// The membrane at its scene's resolution.
+fn membrane_cases(cases: &mut Vec<Case>) {
+    let stiffness = [Edit::BodyStiffness(5.0)];
     add(
+        cases,
         "membrane",
-        "d=1cm",
-        &stiffness,
+        ("d=1cm", &stiffness),
         "WCSPH c=30",
         "adaptive",
         &[],
     );
     add(
+        cases,
         "membrane",
-        "d=1cm",
-        &stiffness,
+        ("d=1cm", &stiffness),
         "IISPH 0.1%",
         "adaptive",
         &[iisph(0.001), no_skin(), adaptive(0.002)],
     );
     add(
+        cases,
         "membrane",
-        "d=1cm",
-        &stiffness,
+        ("d=1cm", &stiffness),
         "IISPH 0.1%",
         "fixed 1 ms",
         &[iisph(0.001), no_skin(), fixed(0.001)],
     );
-    cases
 }
 
 /// One row of the report.
@@ -281,19 +358,24 @@ pub struct Row {
     pub max_body_stretch: Option<f64>,
 }
 
-fn metric(summary: &Summary, key: &str) -> Option<f64> {
-    summary.metrics.get(key).and_then(Value::as_f64)
-}
-
-fn row_of(case: &Case, summary: &Summary, dir: &Path) -> Result<Row, SceneError> {
-    let table = crate::plots::MetricsTable::read(&dir.join("metrics.csv"))?;
+fn row_of(case: &Case, summary: &Summary, dir: &Path) -> Result<Row, CliError> {
+    let table = read_csv(&OutputFolder::new(dir).metrics())?;
     let mean_density_error = table
         .column("mean_density_error")
         .filter(|c| !c.is_empty())
         .map_or(f64::NAN, |c| c.iter().sum::<f64>() / c.len() as f64);
-    let penetrated = metric(summary, "max_penetrated_fluid_particles")
-        .or_else(|| metric(summary, "max_outside_tank_particles"))
-        .unwrap_or(0.0);
+    let m = &summary.metrics;
+    let penetrated = m
+        .body
+        .as_ref()
+        .map_or(m.fluid.max_outside_tank_particles, |b| {
+            b.max_penetrated_fluid_particles
+        }) as f64;
+    let (front_rms_error, bottom_pressure_error) = match &m.kind {
+        Some(KindReport::DamBreak(r)) => (Some(r.front_rms_error), None),
+        Some(KindReport::Hydrostatic(r)) => (None, Some(r.bottom_pressure_error)),
+        _ => (None, None),
+    };
     Ok(Row {
         scene: case.scene.into(),
         resolution: case.resolution.clone(),
@@ -311,48 +393,54 @@ fn row_of(case: &Case, summary: &Summary, dir: &Path) -> Result<Row, SceneError>
             .copied()
             .unwrap_or(0.0),
         mean_density_error,
-        front_rms_error: metric(summary, "front_rms_error"),
-        bottom_pressure_error: metric(summary, "bottom_pressure_error"),
+        // NaN (no experimental point compared) is written as an empty cell, as before.
+        front_rms_error: front_rms_error.filter(|v| v.is_finite()),
+        bottom_pressure_error,
         penetrated_particles: penetrated,
-        max_body_stretch: metric(summary, "max_body_stretch"),
+        max_body_stretch: m.body.as_ref().map(|b| f64::from(b.max_body_stretch)),
     })
 }
 
-/// Runs `cases` (each into `options.out_dir/FOLDER`, frames and pictures off, simulated for
+/// The scene of a case: its built-in scene with its edits, no frames or pictures, simulated
+/// for `duration` seconds if given.
+pub fn scene_of(case: &Case, duration: Option<f64>) -> Result<Scene, CliError> {
+    let mut scene = builtin(case.scene)?;
+    for edit in &case.edits {
+        edit.apply(&mut scene);
+    }
+    scene.output.frames = false;
+    if let Some(render) = &mut scene.output.render {
+        render.pictures = 0;
+    }
+    if let Some(t) = duration {
+        scene.duration = t;
+    }
+    scene.validate()?;
+    Ok(scene)
+}
+
+/// Runs `cases` (each into `target.dir/FOLDER`, frames and pictures off, simulated for
 /// `duration` seconds if given, else the scene's own duration), calling `progress` with the
 /// case number as runs advance; returns a row per case.
 pub fn sweep(
     cases: &[Case],
     duration: Option<f64>,
-    options: &RunOptions,
+    target: &Target,
     progress: &mut (dyn FnMut(usize, &Progress) + Send),
-) -> Result<Vec<Row>, SceneError> {
-    let mut scenes = Vec::with_capacity(cases.len());
+) -> Result<Vec<Row>, CliError> {
+    let scenes = cases
+        .iter()
+        .map(|case| scene_of(case, duration))
+        .collect::<Result<Vec<_>, _>>()?;
     for case in cases {
-        let mut scene = builtin(case.scene)?;
-        for o in case
-            .overrides
-            .iter()
-            .map(String::as_str)
-            .chain(["output.frames=false", "output.render.pictures=0"])
-        {
-            scene = scene.with_override(o)?;
-        }
-        if let Some(t) = duration {
-            scene.duration = t;
-        }
-        scene.validate()?;
-        scenes.push(scene);
-    }
-    for case in cases {
-        let dir = options.out_dir.join(case.folder());
-        if dir.join("summary.json").exists() && !options.force {
-            return Err(SceneError::OutputExists(dir));
+        let folder = OutputFolder::new(target.dir.join(case.folder()));
+        if folder.holds_finished_run() && !target.replace {
+            return Err(OutputError::FinishedRunExists(folder.root().to_path_buf()).into());
         }
     }
     let mut rows = Vec::with_capacity(cases.len());
     for (k, (case, scene)) in cases.iter().zip(&scenes).enumerate() {
-        let dir = options.out_dir.join(case.folder());
+        let dir = target.dir.join(case.folder());
         log::info!(
             "bench run {}/{}: {} {} {} {}",
             k + 1,
@@ -362,11 +450,11 @@ pub fn sweep(
             case.solver,
             case.policy
         );
-        let run_options = RunOptions {
-            out_dir: dir.clone(),
-            ..options.clone()
+        let run_target = Target {
+            dir: dir.clone(),
+            ..target.clone()
         };
-        let summary = run(scene, &run_options, &mut |p| progress(k, p))?;
+        let summary = run_into(scene, &run_target, &mut |p| progress(k, p))?;
         rows.push(row_of(case, &summary, &dir)?);
     }
     Ok(rows)
@@ -458,7 +546,7 @@ pub fn to_markdown(rows: &[Row], command: &str, machine: &str) -> String {
 
 /// Plots of wall seconds per simulated second (x) against each error (y), a series per solver
 /// and policy: `speed-vs-error-{front,pressure,density,penetration}.{png,svg}` in `dir`.
-pub fn plot(rows: &[Row], dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
+pub fn plot(rows: &[Row], dir: &Path) -> Result<Vec<PathBuf>, OutputError> {
     type Pick = fn(&Row) -> Option<f64>;
     let plots: [(&str, &str, &str, Pick); 4] = [
         (
@@ -522,15 +610,93 @@ pub fn write_report(
     dir: &Path,
     command: &str,
     machine: &str,
-) -> Result<Vec<PathBuf>, SceneError> {
-    std::fs::create_dir_all(dir).map_err(|e| SceneError::io(dir, e))?;
+) -> Result<Vec<PathBuf>, OutputError> {
+    std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
     let csv = dir.join("speed-vs-error.csv");
-    crate::output::write_bytes(&csv, to_csv(rows).as_bytes())?;
+    write_bytes(&csv, to_csv(rows).as_bytes())?;
     let md = dir.join("speed-vs-error.md");
-    crate::output::write_bytes(&md, to_markdown(rows, command, machine).as_bytes())?;
+    write_bytes(&md, to_markdown(rows, command, machine).as_bytes())?;
     let mut files = vec![csv, md];
     files.extend(plot(rows, dir)?);
     Ok(files)
+}
+
+/// The CPU model (from /proc/cpuinfo where there is one), the core count and the threads used.
+fn machine_description(threads: Option<usize>) -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|text| {
+            text.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!(
+        "{model}, {cores} cores, {} threads, springsph {}",
+        threads.unwrap_or(cores),
+        env!("CARGO_PKG_VERSION")
+    )
+}
+
+/// What `springsph bench` was asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchArgs {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Worker threads.
+    pub threads: Option<usize>,
+    /// Simulated time of every run instead of its scene's duration.
+    pub time: Option<f64>,
+    /// Only the runs of these scenes.
+    pub scenes: Vec<String>,
+    /// Replace earlier runs.
+    pub force: bool,
+}
+
+/// `springsph bench`.
+pub fn command(args: &BenchArgs, bar: &ProgressBar, quiet: bool) -> Result<(), CliError> {
+    let mut cases = default_cases();
+    if !args.scenes.is_empty() {
+        for name in &args.scenes {
+            if !cases.iter().any(|c| c.scene == name.as_str()) {
+                return Err(CliError::Usage(format!(
+                    "the sweep has no scene `{name}`; pass --scene dam-break, hydrostatic or membrane"
+                )));
+            }
+        }
+        cases.retain(|c| args.scenes.iter().any(|s| s == c.scene));
+    }
+    let target = Target {
+        dir: args.out.clone(),
+        replace: args.force,
+        threads: args.threads,
+        checkpoint_every: None,
+    };
+    let count = cases.len();
+    let rows = sweep(&cases, args.time, &target, &mut |k, p| {
+        report(bar, &format!("run {}/{count} ", k + 1), p)
+    });
+    bar.finish_and_clear();
+    let rows = rows?;
+    let command = std::env::args()
+        .skip(1)
+        .fold(String::from("springsph"), |acc, a| acc + " " + &a);
+    let machine = machine_description(args.threads);
+    let files = write_report(&rows, &target.dir, &command, &machine)?;
+    if !quiet {
+        print!("{}", to_markdown(&rows, &command, &machine));
+        println!(
+            "written: {}",
+            files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -545,11 +711,7 @@ mod tests {
         folders.dedup();
         assert_eq!(folders.len(), cases.len());
         for case in &cases {
-            let mut scene = builtin(case.scene).unwrap();
-            for o in &case.overrides {
-                scene = scene.with_override(o).unwrap();
-            }
-            scene.validate().unwrap();
+            scene_of(case, None).unwrap();
         }
         assert!(cases.iter().any(|c| c.solver.starts_with("IISPH")));
         for scene in ["dam-break", "hydrostatic", "membrane"] {
@@ -570,7 +732,7 @@ mod tests {
             })
             .collect();
         assert_eq!(cases.len(), 4);
-        let options = RunOptions::new(&dir);
+        let options = Target::new(&dir);
         let rows = sweep(&cases, Some(0.02), &options, &mut |_, _| {}).unwrap();
         assert_eq!(rows.len(), 4);
         for r in &rows {
@@ -605,7 +767,7 @@ mod tests {
         // A second sweep into the same folder is refused.
         assert!(matches!(
             sweep(&cases, Some(0.02), &options, &mut |_, _| {}),
-            Err(SceneError::OutputExists(_))
+            Err(CliError::Output(OutputError::FinishedRunExists(_)))
         ));
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -1,84 +1,15 @@
 //! Pictures without ParaView: a small software point splatter (perspective camera, z-buffer,
 //! one shaded disc per particle) and a contact sheet of the run.
 
-use crate::SceneError;
 use glam::Vec3;
 use image::{Rgb, RgbImage};
-use serde::{Deserialize, Serialize};
+use springsph_io::{atomically, OutputError};
+use springsph_scenes::{ColorBy, RenderSettings, Simulation};
 use std::path::Path;
 
-/// What colours the particles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ColorBy {
-    /// Fluid blue, bodies orange.
-    Kind,
-    /// Fluid by pressure (dark to light blue over [0, max]); bodies orange.
-    Pressure,
-    /// Bodies by stretch |r|/r0 over [1, 2] (orange to red); fluid blue.
-    Stretch,
-}
-
-/// Camera and picture settings of a scene (`output.render`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RenderSettings {
-    /// Pictures to render, spread evenly over the run's output frames (0: none).
-    pub pictures: u32,
-    /// Camera position (m).
-    pub eye: [f32; 3],
-    /// Point looked at (m).
-    pub target: [f32; 3],
-    /// Vertical field of view (degrees).
-    pub fov_deg: f32,
-    /// Picture width (pixels).
-    pub width: u32,
-    /// Picture height (pixels).
-    pub height: u32,
-    /// Colouring.
-    pub color_by: ColorBy,
-}
-
-impl RenderSettings {
-    /// A view from the front-right, above, of a tank `[min, max]`.
-    pub fn looking_at(min: [f32; 3], max: [f32; 3]) -> Self {
-        let (lo, hi) = (Vec3::from_array(min), Vec3::from_array(max));
-        let centre = 0.5 * (lo + hi);
-        let size = (hi - lo).length();
-        let eye = centre + Vec3::new(0.9, 0.7, 1.6).normalize() * (1.6 * size);
-        Self {
-            pictures: 0,
-            eye: eye.to_array(),
-            target: centre.to_array(),
-            fov_deg: 35.0,
-            width: 480,
-            height: 360,
-            color_by: ColorBy::Kind,
-        }
-    }
-
-    pub(crate) fn validate(&self) -> Result<(), SceneError> {
-        let ok = self.width > 0
-            && self.height > 0
-            && self.width <= 8192
-            && self.height <= 8192
-            && self.fov_deg > 1.0
-            && self.fov_deg < 170.0
-            && Vec3::from_array(self.eye).is_finite()
-            && Vec3::from_array(self.target).is_finite()
-            && Vec3::from_array(self.eye) != Vec3::from_array(self.target);
-        if ok {
-            Ok(())
-        } else {
-            Err(SceneError::Invalid(
-                "output.render: width and height 1–8192, fov_deg in (1, 170), eye ≠ target".into(),
-            ))
-        }
-    }
-}
-
 /// One set of particles to draw.
-pub(crate) struct Splats<'a> {
+pub struct Splats<'a> {
+    /// Particle centres (m).
     pub positions: &'a [Vec3],
     /// Particle radius (m).
     pub radius: f32,
@@ -87,7 +18,7 @@ pub(crate) struct Splats<'a> {
 }
 
 /// Colour of fluid particle `pressure` on a scale up to `max_pressure`.
-pub(crate) fn fluid_color(settings: &RenderSettings, pressure: f32, max_pressure: f32) -> [f32; 3] {
+pub fn fluid_color(settings: &RenderSettings, pressure: f32, max_pressure: f32) -> [f32; 3] {
     match settings.color_by {
         ColorBy::Pressure => {
             let t = (pressure / max_pressure.max(1e-6)).clamp(0.0, 1.0);
@@ -98,7 +29,7 @@ pub(crate) fn fluid_color(settings: &RenderSettings, pressure: f32, max_pressure
 }
 
 /// Colour of a body particle stretched `stretch` (|r|/r0).
-pub(crate) fn body_color(settings: &RenderSettings, stretch: f32) -> [f32; 3] {
+pub fn body_color(settings: &RenderSettings, stretch: f32) -> [f32; 3] {
     match settings.color_by {
         ColorBy::Stretch => {
             let t = (stretch - 1.0).clamp(0.0, 1.0);
@@ -110,7 +41,7 @@ pub(crate) fn body_color(settings: &RenderSettings, stretch: f32) -> [f32; 3] {
 
 /// Renders the particle sets into a picture: perspective projection, nearest disc wins,
 /// shaded as spheres lit from the camera.
-pub(crate) fn render(settings: &RenderSettings, sets: &[Splats<'_>]) -> RgbImage {
+pub fn render(settings: &RenderSettings, sets: &[Splats<'_>]) -> RgbImage {
     let (w, h) = (settings.width as usize, settings.height as usize);
     let eye = Vec3::from_array(settings.eye);
     let forward = (Vec3::from_array(settings.target) - eye).normalize();
@@ -168,15 +99,45 @@ pub(crate) fn render(settings: &RenderSettings, sets: &[Splats<'_>]) -> RgbImage
     image
 }
 
+/// A picture of the fluid (coloured by pressure up to its 98th percentile, so that single
+/// particles' spikes do not wash out the scale) and the body (by stretch) of `sim` now.
+pub fn picture(settings: &RenderSettings, sim: &Simulation) -> RgbImage {
+    let state = sim.fluid().state();
+    let pressures = state.pressures();
+    let mut sorted = pressures.to_vec();
+    sorted.sort_by(f32::total_cmp);
+    let max_pressure = sorted
+        .get(sorted.len().saturating_sub(1) * 98 / 100)
+        .copied()
+        .unwrap_or(0.0);
+    let fluid_color = |k: usize| fluid_color(settings, pressures[k], max_pressure);
+    let setup = sim.setup();
+    let mut sets = vec![Splats {
+        positions: state.positions(),
+        radius: 0.5 * setup.fluid_spacing,
+        color: &fluid_color,
+    }];
+    let stretch = sim.body_stretch();
+    let body_color = |k: usize| body_color(settings, stretch[k]);
+    if let Some(body) = sim.body() {
+        sets.push(Splats {
+            positions: body.state().positions(),
+            radius: 0.5 * setup.body_spacing,
+            color: &body_color,
+        });
+    }
+    render(settings, &sets)
+}
+
 /// Saves a picture as PNG.
-pub(crate) fn save(image: &RgbImage, path: &Path) -> Result<(), SceneError> {
-    crate::output::atomically(path, |tmp| {
-        image.save(tmp).map_err(|e| SceneError::io(path, e))
+pub fn save(image: &RgbImage, path: &Path) -> Result<(), OutputError> {
+    atomically(path, |tmp| {
+        image.save(tmp).map_err(|e| OutputError::io(path, e))
     })
 }
 
 /// Tiles pictures (all the same size) into a sheet of `columns` columns.
-pub(crate) fn contact_sheet(pictures: &[RgbImage], columns: usize) -> Option<RgbImage> {
+pub fn contact_sheet(pictures: &[RgbImage], columns: usize) -> Option<RgbImage> {
     let first = pictures.first()?;
     let (w, h) = first.dimensions();
     let columns = columns.clamp(1, pictures.len());

@@ -1,7 +1,7 @@
-//! Output files: ParaView frames (VTK XML `.vtu` + a `.pvd` series), `metrics.csv`,
-//! `summary.json`.
+//! Particle frames: ParaView's VTK XML `.vtu` with a `.pvd` series, and binary PLY.
 
-use crate::SceneError;
+use crate::atomic::{atomically, write_bytes};
+use crate::error::OutputError;
 use glam::Vec3;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,19 +14,28 @@ use vtkio::Vtk;
 /// Particle kinds as written in the `kind` array of the frames.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
-pub(crate) enum ParticleKind {
+pub enum ParticleKind {
+    /// Fluid particles.
     Fluid = 0,
+    /// Body particles.
     Body = 1,
+    /// Wall particles.
     Wall = 2,
 }
 
 /// One particle set's per-particle arrays for a frame.
-pub(crate) struct FrameData<'a> {
+pub struct FrameData<'a> {
+    /// Positions (m).
     pub positions: &'a [Vec3],
+    /// Velocities (m/s).
     pub velocities: Option<&'a [Vec3]>,
+    /// Densities (kg/m³).
     pub densities: Option<&'a [f32]>,
+    /// Pressures (Pa).
     pub pressures: Option<&'a [f32]>,
+    /// Stable particle ids.
     pub ids: Option<&'a [u32]>,
+    /// What the particles are.
     pub kind: ParticleKind,
     /// Further per-particle scalars by name (e.g. `length_ratio_density`, `stretch`).
     pub extras: &'a [(&'a str, &'a [f32])],
@@ -34,7 +43,7 @@ pub(crate) struct FrameData<'a> {
 
 impl FrameData<'_> {
     /// Every per-particle array has one value per particle.
-    fn check(&self, path: &Path) -> Result<(), SceneError> {
+    fn check(&self, path: &Path) -> Result<(), OutputError> {
         let n = self.positions.len();
         let lengths = [
             ("velocity", self.velocities.map(<[Vec3]>::len)),
@@ -45,7 +54,7 @@ impl FrameData<'_> {
         let extras = self.extras.iter().map(|(name, v)| (*name, Some(v.len())));
         for (name, len) in lengths.into_iter().chain(extras) {
             if len.is_some_and(|len| len != n) {
-                return Err(SceneError::io(
+                return Err(OutputError::io(
                     path,
                     format!("array `{name}` has {len:?} values for {n} particles"),
                 ));
@@ -55,60 +64,12 @@ impl FrameData<'_> {
     }
 }
 
-/// Writes a file so that it is never seen half-written: `write` fills a hidden temporary
-/// `.NAME.partial.EXT` beside `path` (same extension, since some writers pick the format by
-/// it), which is then renamed over `path` in one step. A process killed mid-write leaves at
-/// most the temporary file, which the next run into the folder removes.
-pub(crate) fn atomically(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), SceneError>,
-) -> Result<(), SceneError> {
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .ok_or_else(|| SceneError::io(path, "not a file name"))?;
-    let temporary = path.with_file_name(partial_name(name));
-    write(&temporary)?;
-    std::fs::rename(&temporary, path).map_err(|e| SceneError::io(path, e))
-}
-
-/// The temporary name [`atomically`] writes `name` under.
-fn partial_name(name: &str) -> String {
-    match name.rsplit_once('.') {
-        Some((stem, ext)) => format!(".{stem}.partial.{ext}"),
-        None => format!(".{name}.partial"),
-    }
-}
-
-/// True for a temporary file [`atomically`] left behind.
-pub(crate) fn is_partial(name: &str) -> bool {
-    name.starts_with('.') && name.contains(".partial")
-}
-
-/// Removes temporary files a killed run left in `dir` (not recursive).
-pub(crate) fn remove_partials(dir: &Path) -> Result<(), SceneError> {
-    if !dir.exists() {
-        return Ok(());
-    }
-    for entry in std::fs::read_dir(dir).map_err(|e| SceneError::io(dir, e))? {
-        let path = entry.map_err(|e| SceneError::io(dir, e))?.path();
-        if path
-            .file_name()
-            .and_then(|n| n.to_str())
-            .is_some_and(is_partial)
-        {
-            std::fs::remove_file(&path).map_err(|e| SceneError::io(&path, e))?;
-        }
-    }
-    Ok(())
-}
-
 fn flatten(v: &[Vec3]) -> Vec<f32> {
     v.iter().flat_map(|p| p.to_array()).collect()
 }
 
 /// Writes `data` as a VTK XML unstructured grid of vertex cells (ParaView: Point Gaussian).
-pub(crate) fn write_vtu(path: &Path, data: &FrameData<'_>) -> Result<(), SceneError> {
+pub fn write_vtu(path: &Path, data: &FrameData<'_>) -> Result<(), OutputError> {
     data.check(path)?;
     let n = data.positions.len();
     let mut point = vec![Attribute::DataArray(
@@ -160,14 +121,14 @@ pub(crate) fn write_vtu(path: &Path, data: &FrameData<'_>) -> Result<(), SceneEr
         }),
     };
     atomically(path, |tmp| {
-        vtk.export(tmp).map_err(|e| SceneError::io(path, e))
+        vtk.export(tmp).map_err(|e| OutputError::io(path, e))
     })
 }
 
 /// Writes `data` as a binary little-endian PLY point cloud (Blender, Houdini, MeshLab): one
 /// `vertex` element per particle with float `x y z`, `vx vy vz`, `density`, `pressure`, the
 /// extras, uchar `kind` and uint `id` (those present).
-pub(crate) fn write_ply(path: &Path, data: &FrameData<'_>) -> Result<(), SceneError> {
+pub fn write_ply(path: &Path, data: &FrameData<'_>) -> Result<(), OutputError> {
     data.check(path)?;
     use ply_rs_bw::ply::{
         Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType,
@@ -230,24 +191,17 @@ pub(crate) fn write_ply(path: &Path, data: &FrameData<'_>) -> Result<(), SceneEr
         .collect();
     ply.payload.insert("vertex".into(), vertices);
     atomically(path, |tmp| {
-        let file = std::fs::File::create(tmp).map_err(|e| SceneError::io(path, e))?;
+        let file = std::fs::File::create(tmp).map_err(|e| OutputError::io(path, e))?;
         let mut out = std::io::BufWriter::new(file);
         ply_rs_bw::writer::Writer::new()
             .write_ply(&mut out, &mut ply)
-            .map_err(|e| SceneError::io(path, e))?;
-        std::io::Write::flush(&mut out).map_err(|e| SceneError::io(path, e))
-    })
-}
-
-/// Writes `bytes` to `path` atomically.
-pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
-    atomically(path, |tmp| {
-        std::fs::write(tmp, bytes).map_err(|e| SceneError::io(path, e))
+            .map_err(|e| OutputError::io(path, e))?;
+        std::io::Write::flush(&mut out).map_err(|e| OutputError::io(path, e))
     })
 }
 
 /// Writes a ParaView `.pvd` collection listing `(time, file)` frames.
-pub(crate) fn write_pvd(path: &Path, frames: &[(f64, PathBuf)]) -> Result<(), SceneError> {
+pub fn write_pvd(path: &Path, frames: &[(f64, PathBuf)]) -> Result<(), OutputError> {
     let mut text = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
     );
@@ -260,31 +214,4 @@ pub(crate) fn write_pvd(path: &Path, frames: &[(f64, PathBuf)]) -> Result<(), Sc
     }
     text.push_str("  </Collection>\n</VTKFile>\n");
     write_bytes(path, text.as_bytes())
-}
-
-/// A CSV table written at the end of a run.
-#[derive(Debug, Default, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub(crate) struct CsvTable {
-    header: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl CsvTable {
-    pub(crate) fn push(&mut self, row: &[(&str, f64)]) {
-        if self.header.is_empty() {
-            self.header = row.iter().map(|(k, _)| k.to_string()).collect();
-        }
-        self.rows.push(row.iter().map(|(_, v)| *v).collect());
-    }
-
-    pub(crate) fn write(&self, path: &Path) -> Result<(), SceneError> {
-        let mut text = self.header.join(",");
-        text.push('\n');
-        for row in &self.rows {
-            let cells: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
-            text.push_str(&cells.join(","));
-            text.push('\n');
-        }
-        write_bytes(path, text.as_bytes())
-    }
 }

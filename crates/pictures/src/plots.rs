@@ -3,9 +3,12 @@
 //! the experiments, bottom pressure, body height). A plot is drawn when the table has any of
 //! its columns.
 
-use crate::{validation, SceneError};
+use image::RgbImage;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use springsph_io::{atomically, read_csv, OutputError};
+use springsph_scenes::experiments;
+use springsph_scenes::metrics::MetricsTable;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -94,7 +97,7 @@ const PLOTS: &[PlotSpec] = &[
 ];
 
 /// Registers the embedded font once; plotters' bitmap backend draws text only with it.
-pub(crate) fn ensure_font() -> Result<(), SceneError> {
+pub fn ensure_font() -> Result<(), OutputError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -102,77 +105,27 @@ pub(crate) fn ensure_font() -> Result<(), SceneError> {
     if ok {
         Ok(())
     } else {
-        Err(SceneError::Invalid(
-            "the embedded DejaVu Sans font could not be read".into(),
+        Err(OutputError::io(
+            "DejaVu Sans",
+            "the embedded font could not be read",
         ))
     }
 }
 
-/// A parsed `metrics.csv`: column names and rows of numbers.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct MetricsTable {
-    /// Column names, in file order.
-    pub header: Vec<String>,
-    /// Rows, each as long as `header`.
-    pub rows: Vec<Vec<f64>>,
-}
-
-impl MetricsTable {
-    /// Reads a `metrics.csv` written by [`crate::run`].
-    pub fn read(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
-        Self::parse(&text).map_err(|message| SceneError::Io {
-            path: path.to_path_buf(),
-            message,
-        })
-    }
-
-    /// Parses the text of a `metrics.csv`; the error says which line is wrong.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let header: Vec<String> = match lines.next() {
-            Some(h) => h.split(',').map(|c| c.trim().to_string()).collect(),
-            None => return Ok(Self::default()),
-        };
-        let mut rows = Vec::new();
-        for (index, line) in lines.enumerate() {
-            let row = line
-                .split(',')
-                .map(|c| c.trim().parse::<f64>())
-                .collect::<Result<Vec<f64>, _>>()
-                .map_err(|e| format!("line {}: {e}", index + 2))?;
-            if row.len() != header.len() {
-                return Err(format!(
-                    "line {}: {} values for {} columns",
-                    index + 2,
-                    row.len(),
-                    header.len()
-                ));
-            }
-            rows.push(row);
-        }
-        Ok(Self { header, rows })
-    }
-
-    /// The values of `name`, if the table has that column.
-    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
-        let k = self.header.iter().position(|h| h == name)?;
-        Some(self.rows.iter().map(|r| r[k]).collect())
-    }
-}
-
 /// Series of `(x, y)` points with a legend.
-pub(crate) struct Series {
-    pub(crate) legend: String,
-    pub(crate) points: Vec<(f64, f64)>,
+pub struct Series {
+    /// What the legend calls it.
+    pub legend: String,
+    /// The points, in drawing order.
+    pub points: Vec<(f64, f64)>,
     /// Drawn as markers (experiments) instead of a line.
-    pub(crate) markers: bool,
+    pub markers: bool,
 }
 
 /// Writes `DIR/plots/NAME.png` and `.svg` for every plot the table has columns for, from the
 /// run folder's `metrics.csv`; returns the files written.
-pub fn write_plots(run_dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
-    let table = MetricsTable::read(&run_dir.join("metrics.csv"))?;
+pub fn write_plots(run_dir: &Path) -> Result<Vec<PathBuf>, OutputError> {
+    let table = read_csv(&run_dir.join("metrics.csv"))?;
     plot_runs(&[(String::new(), table)], &run_dir.join("plots"))
 }
 
@@ -181,8 +134,8 @@ pub fn write_plots(run_dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
 pub fn plot_runs(
     runs: &[(String, MetricsTable)],
     plots_dir: &Path,
-) -> Result<Vec<PathBuf>, SceneError> {
-    std::fs::create_dir_all(plots_dir).map_err(|e| SceneError::io(plots_dir, e))?;
+) -> Result<Vec<PathBuf>, OutputError> {
+    std::fs::create_dir_all(plots_dir).map_err(|e| OutputError::io(plots_dir, e))?;
     let label = |run: &str, legend: &str| {
         if runs.len() == 1 {
             legend.to_string()
@@ -235,7 +188,7 @@ pub fn plot_runs(
         }
     }
     if !fronts.is_empty() {
-        let experiments = validation::dam_break_front();
+        let experiments = experiments::dam_break_front();
         let mut names: Vec<&String> = experiments.iter().map(|e| &e.0).collect();
         names.dedup();
         for name in names {
@@ -265,32 +218,32 @@ pub fn plot_runs(
 }
 
 /// Draws one plot as PNG and SVG.
-pub(crate) fn draw_both(
+pub fn draw_both(
     dir: &Path,
     stem: &str,
     title: &str,
     axes: (&str, &str),
     series: &[Series],
-) -> Result<[PathBuf; 2], SceneError> {
+) -> Result<[PathBuf; 2], OutputError> {
     ensure_font()?;
     let size = (800u32, 500u32);
     let png = dir.join(format!("{stem}.png"));
     let mut pixels = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
-        draw(&root, title, axes, series).map_err(|e| SceneError::io(&png, e))?;
-        root.present().map_err(|e| SceneError::io(&png, e))?;
+        draw(&root, title, axes, series).map_err(|e| OutputError::io(&png, e))?;
+        root.present().map_err(|e| OutputError::io(&png, e))?;
     }
-    let image = image::RgbImage::from_raw(size.0, size.1, pixels)
-        .ok_or_else(|| SceneError::io(&png, "plot buffer has the wrong size"))?;
-    crate::output::atomically(&png, |tmp| {
-        image.save(tmp).map_err(|e| SceneError::io(&png, e))
+    let image = RgbImage::from_raw(size.0, size.1, pixels)
+        .ok_or_else(|| OutputError::io(&png, "plot buffer has the wrong size"))?;
+    atomically(&png, |tmp| {
+        image.save(tmp).map_err(|e| OutputError::io(&png, e))
     })?;
     let svg = dir.join(format!("{stem}.svg"));
-    crate::output::atomically(&svg, |tmp| {
+    atomically(&svg, |tmp| {
         let root = SVGBackend::new(tmp, size).into_drawing_area();
-        draw(&root, title, axes, series).map_err(|e| SceneError::io(&svg, e))?;
-        root.present().map_err(|e| SceneError::io(&svg, e))
+        draw(&root, title, axes, series).map_err(|e| OutputError::io(&svg, e))?;
+        root.present().map_err(|e| OutputError::io(&svg, e))
     })?;
     Ok([png, svg])
 }
@@ -396,18 +349,6 @@ fn draw<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn metrics_tables_parse_and_bad_lines_are_named() {
-        let t = MetricsTable::parse("time_s,a\n0,1\n0.5,NaN\n").unwrap();
-        assert_eq!(t.column("time_s").unwrap(), vec![0.0, 0.5]);
-        assert!(t.column("a").unwrap()[1].is_nan());
-        assert_eq!(t.column("b"), None);
-        let e = MetricsTable::parse("time_s,a\n0,1\n0.5\n").unwrap_err();
-        assert!(e.contains("line 3"), "{e}");
-        let e = MetricsTable::parse("time_s,a\n0,x\n").unwrap_err();
-        assert!(e.contains("line 2"), "{e}");
-    }
 
     #[test]
     fn plots_are_drawn_for_the_columns_present() {

@@ -1,27 +1,51 @@
 //! The repository's `scenes/*.toml` are the built-in scenes, and the command handles scene
 //! files and finished output folders as the README says.
 
-use springsph_scenes::{
-    builtin, builtin_names, compare, expand_variants, load_scene, run, RunOptions, SceneError,
-};
+use springsph::commands::compare::compare;
+use springsph::commands::run::{run_into, Target};
+use springsph::CliError;
+use springsph_io::{load_scene, OutputError};
+use springsph_scenes::{builtin, builtin_names, expand_variants, Scene};
 use std::path::PathBuf;
+
+/// The one piece of a `.vtu` file the run wrote.
+fn vtu_piece(path: &std::path::Path) -> vtkio::model::UnstructuredGridPiece {
+    match vtkio::Vtk::import(path).unwrap().data {
+        vtkio::model::DataSet::UnstructuredGrid { mut pieces, .. } => match pieces.remove(0) {
+            vtkio::model::Piece::Inline(piece) => *piece,
+            _ => panic!("expected an inline piece"),
+        },
+        _ => panic!("expected an unstructured grid"),
+    }
+}
 
 fn scenes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
 }
 
 #[test]
-fn every_builtin_scene_has_its_file_and_they_agree() {
+fn every_scene_file_is_a_builtin_and_shows_as_it_loads() {
+    let mut files: Vec<String> = std::fs::read_dir(scenes_dir())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .map(|n| n.trim_end_matches(".toml").to_string())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        builtin_names(),
+        "scenes/*.toml and the built-in scenes"
+    );
     for name in builtin_names() {
         let path = scenes_dir().join(format!("{name}.toml"));
         let from_file = load_scene(path.to_str().unwrap())
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        assert_eq!(
-            from_file,
-            builtin(name).unwrap(),
-            "{} differs from the built-in scene: regenerate it with `springsph show {name}`",
-            path.display()
-        );
+        let scene = builtin(name).unwrap();
+        assert_eq!(from_file, scene, "{name}");
+        // `springsph show` prints every key; what it prints loads as the same scene.
+        let shown = scene.to_toml().unwrap();
+        assert_eq!(Scene::from_toml(&shown, name).unwrap(), scene, "{name}");
     }
 }
 
@@ -35,15 +59,23 @@ fn a_finished_run_is_not_overwritten_without_force() {
         .unwrap()
         .with_override("settle_time=0.0")
         .unwrap();
-    let mut options = RunOptions::new(&dir);
-    run(&scene, &options, &mut |_| {}).unwrap();
-    let again = run(&scene, &options, &mut |_| {});
+    let mut target = Target::new(&dir);
+    run_into(&scene, &target, &mut |_| {}).unwrap();
+    let again = run_into(&scene, &target, &mut |_| {});
+    let Err(e) = again else {
+        panic!("a second run into a finished folder was not refused");
+    };
     assert!(
-        matches!(again, Err(SceneError::OutputExists(_))),
-        "{again:?}"
+        e.to_string().contains("holds a finished run"),
+        "the library says what is wrong: {e}"
     );
-    options.force = true;
-    run(&scene, &options, &mut |_| {}).unwrap();
+    assert!(
+        e.line().contains("--force"),
+        "the command says the flag: {}",
+        e.line()
+    );
+    target.replace = true;
+    run_into(&scene, &target, &mut |_| {}).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -57,7 +89,7 @@ fn a_tiny_run_writes_vtu_and_ply_frames_that_agree() {
         .unwrap()
         .with_override("output.ply=true")
         .unwrap();
-    let summary = run(&scene, &RunOptions::new(&dir), &mut |_| {}).unwrap();
+    let summary = run_into(&scene, &Target::new(&dir), &mut |_| {}).unwrap();
     for (file, count) in [
         ("frame_00000", summary.fluid_particles),
         ("frame_00001", summary.fluid_particles),
@@ -69,14 +101,10 @@ fn a_tiny_run_writes_vtu_and_ply_frames_that_agree() {
             .unwrap();
         let vertices = &ply.payload["vertex"];
         assert_eq!(vertices.len(), count, "{file}");
-        let vtk = vtkio::Vtk::import(dir.join("frames").join(format!("{file}.vtu"))).unwrap();
-        let points: Vec<f32> = match vtk.data {
-            vtkio::model::DataSet::UnstructuredGrid { mut pieces, .. } => match pieces.remove(0) {
-                vtkio::model::Piece::Inline(piece) => piece.points.cast_into().unwrap(),
-                _ => panic!("expected an inline piece"),
-            },
-            _ => panic!("expected an unstructured grid"),
-        };
+        let points: Vec<f32> = vtu_piece(&dir.join("frames").join(format!("{file}.vtu")))
+            .points
+            .cast_into()
+            .unwrap();
         let float = |v: &ply_rs_bw::ply::DefaultElement, k: &str| match v[k] {
             ply_rs_bw::ply::Property::Float(x) => x,
             ref other => panic!("{k}: {other:?}"),
@@ -127,15 +155,21 @@ fn compare_runs_each_variant_and_puts_the_pictures_side_by_side() {
     for o in &shared {
         scene = scene.with_override(o).unwrap();
     }
-    let options = RunOptions::new(&dir);
+    let options = Target::new(&dir);
     let comparison = compare(&scene, &variants, &options, &mut |_, _| {}).unwrap();
     assert_eq!(comparison.runs.len(), 2);
     let flags: Vec<_> = comparison
         .runs
         .iter()
-        .map(|(_, summary, _)| summary.metrics["length_ratio_threshold"].clone())
+        .map(|(_, summary, _)| {
+            summary
+                .metrics
+                .body
+                .as_ref()
+                .map(|b| b.length_ratio_threshold)
+        })
         .collect();
-    assert_eq!(flags, [serde_json::json!(true), serde_json::json!(false)]);
+    assert_eq!(flags, [Some(true), Some(false)]);
     let render = scene.output.render.as_ref().unwrap();
     let side = image::open(comparison.pictures.as_ref().unwrap())
         .unwrap()
@@ -155,8 +189,46 @@ fn compare_runs_each_variant_and_puts_the_pictures_side_by_side() {
     // A second comparison into the same folder is refused before anything runs.
     let again = compare(&scene, &variants, &options, &mut |_, _| {});
     assert!(
-        matches!(again, Err(SceneError::OutputExists(_))),
+        matches!(
+            again,
+            Err(CliError::Output(OutputError::FinishedRunExists(_)))
+        ),
         "{again:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_last_frame_holds_every_fluid_particle_at_the_front_the_summary_reports() {
+    let dir = std::env::temp_dir().join(format!("springsph-front-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scene = builtin("dam-break")
+        .unwrap()
+        .with_override("duration=0.05")
+        .unwrap()
+        .with_override("output.render.pictures=0")
+        .unwrap();
+    let summary = run_into(&scene, &Target::new(&dir), &mut |_| {}).unwrap();
+    assert!(dir.join("frames.pvd").exists());
+    let Some(springsph_scenes::metrics::KindReport::DamBreak(report)) = &summary.metrics.kind
+    else {
+        panic!("a dam-break reports its front");
+    };
+    let last = report.front_positions.len() - 1;
+    let piece = vtu_piece(&dir.join(format!("frames/frame_{last:05}.vtu")));
+    assert_eq!(piece.num_points(), summary.fluid_particles);
+    let names: Vec<&str> = piece.data.point.iter().map(|a| a.name()).collect();
+    for wanted in ["kind", "velocity", "density", "pressure", "id"] {
+        assert!(names.contains(&wanted), "{wanted} missing from {names:?}");
+    }
+    let xs: Vec<f32> = piece.points.cast_into::<f32>().unwrap();
+    let max_x = xs.chunks(3).map(|p| p[0]).fold(f32::MIN, f32::max);
+    let z = (f64::from(max_x) + 0.5 * f64::from(scene.fluid.particle_spacing))
+        / f64::from(report.column_width_m);
+    let reported = report.front_positions[last][1];
+    assert!(
+        (z - reported).abs() < 1e-6,
+        "frame front {z} vs summary {reported}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,0 +1,5 @@
+//! `springsph`: see `springsph --help` and the `springsph` library crate.
+
+fn main() -> std::process::ExitCode {
+    springsph::main()
+}

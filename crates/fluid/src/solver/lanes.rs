@@ -1,0 +1,104 @@
+//! Four-lane helpers: neighbour lists taken four at a time, gathered into `Vec4` lanes and
+//! summed back in list order, so every result is bit for bit that of the one-pair loop.
+
+use glam::{Vec3, Vec4};
+use springsph_kernels::{Poly6, SmoothingKernel};
+
+/// A kernel value as the weighted sums see it: four lanes at once and one pair, the lanes
+/// bit-for-bit the one-pair form.
+pub(crate) trait LaneValue {
+    /// `W` of four squared distances.
+    fn values4(&self, r2: Vec4) -> Vec4;
+    /// `W(r)` of one separation.
+    fn value1(&self, r: Vec3) -> f32;
+}
+
+impl LaneValue for Poly6 {
+    #[inline(always)]
+    fn values4(&self, r2: Vec4) -> Vec4 {
+        self.value_r2_x4(r2)
+    }
+
+    #[inline(always)]
+    fn value1(&self, r: Vec3) -> f32 {
+        self.value(r)
+    }
+}
+
+/// `sum + Σ_j weights_j W(x − positions_j)` over `neighbors`, added in list order; four pairs
+/// at a time, bit-for-bit the one-pair loop.
+#[inline(always)]
+pub(crate) fn add_kernel_terms(
+    mut sum: f32,
+    kernel: &impl LaneValue,
+    x: Vec3,
+    neighbors: &[u32],
+    positions: &[Vec3],
+    weights: &[f32],
+) -> f32 {
+    let (whole, rest) = quads(neighbors);
+    for j in whole {
+        let [rx, ry, rz] = separations4(x, positions, j);
+        let terms = gather4(j, |j| weights[j]) * kernel.values4(rx * rx + ry * ry + rz * rz);
+        for term in terms.to_array() {
+            sum += term;
+        }
+    }
+    for &j in rest {
+        let j = j as usize;
+        sum += weights[j] * kernel.value1(x - positions[j]);
+    }
+    sum
+}
+
+/// A neighbour row as whole quads of indices, for the four-lane loops, and the rest.
+#[inline(always)]
+pub(crate) fn quads(row: &[u32]) -> (impl Iterator<Item = [usize; 4]> + '_, &[u32]) {
+    let (quads, rest) = row.split_at(row.len() & !3);
+    let quads = quads
+        .chunks_exact(4)
+        .map(|q| [q[0] as usize, q[1] as usize, q[2] as usize, q[3] as usize]);
+    (quads, rest)
+}
+
+/// `f` of four neighbours, one per lane.
+#[inline(always)]
+pub(crate) fn gather4(j: [usize; 4], f: impl Fn(usize) -> f32) -> Vec4 {
+    Vec4::new(f(j[0]), f(j[1]), f(j[2]), f(j[3]))
+}
+
+/// `x − positions[j]` of four neighbours, by component (x, y, z), one pair per lane.
+#[inline(always)]
+pub(crate) fn separations4(x: Vec3, positions: &[Vec3], j: [usize; 4]) -> [Vec4; 3] {
+    [
+        Vec4::splat(x.x) - gather4(j, |j| positions[j].x),
+        Vec4::splat(x.y) - gather4(j, |j| positions[j].y),
+        Vec4::splat(x.z) - gather4(j, |j| positions[j].z),
+    ]
+}
+
+/// Adds `(velocities_j − v) w_j` of four neighbours, lane 0 first (`add_lanes`).
+#[inline(always)]
+pub(crate) fn add_relative_velocity_terms(
+    sum: &mut Vec3,
+    velocities: &[Vec3],
+    v: Vec3,
+    j: [usize; 4],
+    w: Vec4,
+) {
+    add_lanes(
+        sum,
+        (gather4(j, |j| velocities[j].x) - Vec4::splat(v.x)) * w,
+        (gather4(j, |j| velocities[j].y) - Vec4::splat(v.y)) * w,
+        (gather4(j, |j| velocities[j].z) - Vec4::splat(v.z)) * w,
+    );
+}
+
+/// Adds four pairs' terms, lane 0 first, to `sum`: the order a one-pair loop adds them in.
+#[inline(always)]
+pub(crate) fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {
+    let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
+    for k in 0..4 {
+        *sum += Vec3::new(x[k], y[k], z[k]);
+    }
+}

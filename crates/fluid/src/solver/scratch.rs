@@ -1,0 +1,59 @@
+//! Per-step buffers of the solvers, kept and reused between steps.
+
+use crate::state::FluidState;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Per-particle factors of the pair forces, computed once per step after the densities.
+#[derive(Debug, Default)]
+pub(crate) struct PairTerms {
+    /// `p/ρ²` (Pa·m⁶/kg²).
+    pub(crate) pressure_over_density2: Vec<f32>,
+    /// `m/ρ` (m³).
+    pub(crate) volume: Vec<f32>,
+}
+
+impl PairTerms {
+    pub(crate) fn update(&mut self, state: &FluidState) {
+        let n = state.len();
+        self.pressure_over_density2.resize(n, 0.0);
+        self.volume.resize(n, 0.0);
+        self.pressure_over_density2
+            .par_iter_mut()
+            .zip(self.volume.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (p_over, volume))| {
+                let inv_rho = 1.0 / state.densities[i];
+                *p_over = state.pressures[i] * inv_rho * inv_rho;
+                *volume = state.masses[i] * inv_rho;
+            });
+    }
+}
+
+/// Buffers of the IISPH step, reused from step to step.
+#[derive(Debug, Default)]
+pub(crate) struct IisphScratch {
+    /// Advected velocities `v*` (m/s).
+    pub(crate) advected: Vec<Vec3>,
+    /// Source terms `s_i` (kg/m³).
+    pub(crate) source: Vec<f32>,
+    /// Diagonal `a_ii` (kg/m³ per Pa).
+    pub(crate) diagonal: Vec<f32>,
+    /// `B_i = Σ_k ψ_k ∇W_ik` over walls and partners (kg/m⁴).
+    pub(crate) boundary_gradient: Vec<Vec3>,
+    /// Pressure accelerations `a^p` (m/s²).
+    pub(crate) pressure_acceleration: Vec<Vec3>,
+    /// The iterate `p` (Pa).
+    pub(crate) pressure: Vec<f32>,
+    /// The iterate before `pressure` (Pa), for the Chebyshev extrapolation.
+    pub(crate) previous_pressure: Vec<f32>,
+    /// Per-particle compression of the last iteration.
+    pub(crate) compression: Vec<f32>,
+    /// Partner masses as IISPH boundaries: `ψ_b ρ0/ρ0_b` (kg).
+    pub(crate) partner_psi: Vec<f32>,
+    /// `∇W_ij` of every fluid pair, aligned with the fluid neighbour list's indices:
+    /// computed once per step, read by every iteration.
+    pub(crate) gradients: Vec<Vec3>,
+    /// `p/ρ²` of the current iterate.
+    pub(crate) pressure_over_density2: Vec<f32>,
+}

@@ -1,0 +1,322 @@
+//! The weakly compressible step: paper eq. 3 (density), eq. 4 (state equation), eq. 5
+//! (pressure force) with Müller's viscosity, walls and gravity, and symplectic Euler.
+
+use super::core::{integrate, partner_view, FluidSolver, StepReport};
+use super::eos::pressure;
+use super::kernel_set::Kernels;
+use super::lanes::{
+    add_kernel_terms, add_lanes, add_relative_velocity_terms, gather4, quads, separations4,
+};
+use super::pairs::{wall_contact_factor4, wall_contact_term, PressurePair};
+use super::scratch::PairTerms;
+use super::walls::Walls;
+use crate::boundary::Boundary;
+use crate::error::FluidError;
+use crate::params::{FluidParams, PressureForce};
+use crate::partner::{FluidPairs, PartnerParticles, PartnerView};
+use crate::state::FluidState;
+use crate::timing::Lap;
+use glam::{Vec3, Vec4};
+use rayon::prelude::*;
+use springsph_kernels::{KernelGradient, KernelLaplacian, SmoothingKernel};
+use springsph_neighbors::NeighborList;
+
+impl FluidSolver {
+    /// The WCSPH step, after the neighbour search: densities and pressures (eqs. 3–4), wall
+    /// and partner pressures, forces (eq. 5, viscosity, walls, gravity), time step, symplectic
+    /// Euler.
+    pub(super) fn step_wcsph(
+        &mut self,
+        partners: Option<PartnerParticles<'_>>,
+        mut lap: Lap,
+    ) -> Result<StepReport, FluidError> {
+        let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
+        let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
+        density_and_pressure(
+            &self.params,
+            &self.kernels,
+            &mut self.state,
+            &self.boundary,
+            fluid_lists,
+            wall_lists,
+            partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
+        );
+        self.pair_terms.update(&self.state);
+        lap.lap(&mut self.phase_times.density);
+        // Partner and wall pressures extrapolate this step's fluid pressures.
+        self.boundary_pressures(partners.as_ref())?;
+        let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
+        let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
+        lap.lap(&mut self.phase_times.boundary);
+        accelerations(
+            &self.params,
+            &self.kernels,
+            &mut self.state,
+            Walls {
+                boundary: &self.boundary,
+                densities: &self.wall_densities,
+                pressures: &self.wall_pressures,
+            },
+            fluid_lists,
+            wall_lists,
+            partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
+            &self.pair_terms,
+        );
+        self.compute_partner_forces(partners.as_ref(), FluidPairs::Wcsph)?;
+        lap.lap(&mut self.phase_times.forces);
+        let (dt, limit) = self.choose_dt();
+        let finite = integrate(&mut self.state, dt, self.velocity_damping);
+        self.time += f64::from(dt);
+        self.steps += 1;
+        if !finite {
+            self.check_finite()?;
+        }
+        lap.lap(&mut self.phase_times.integrate);
+        self.phase_times.steps += 1;
+        Ok(StepReport {
+            dt,
+            limit,
+            time: self.time,
+            pressure_iterations: 0,
+        })
+    }
+}
+
+/// Paper eq. 3 (`ρ_i = Σ_j m_j W_poly6`, self included) plus the walls' `ψ_b = ρ0_i V_b`, then
+/// eq. 4 (or Tait) for the pressure.
+fn density_and_pressure(
+    params: &FluidParams,
+    kernels: &Kernels,
+    state: &mut FluidState,
+    boundary: &Boundary,
+    fluid_lists: &NeighborList,
+    wall_lists: &NeighborList,
+    partners: Option<PartnerView<'_>>,
+) {
+    let FluidState {
+        positions,
+        masses,
+        densities,
+        pressures,
+        rest_densities,
+        ..
+    } = state;
+    let (positions, masses, rest_densities) = (&*positions, &*masses, &*rest_densities);
+    let (wall_positions, wall_volumes) = (boundary.positions(), boundary.volumes());
+    let poly6 = kernels.poly6;
+    let w0 = poly6.value_r2(0.0);
+    densities
+        .par_iter_mut()
+        .zip(pressures.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (density, p))| {
+            let x = positions[i];
+            let mut rho = masses[i] * w0;
+            rho = add_kernel_terms(rho, &poly6, x, fluid_lists.neighbors(i), positions, masses);
+            let wall = add_kernel_terms(
+                0.0,
+                &poly6,
+                x,
+                wall_lists.neighbors(i),
+                wall_positions,
+                wall_volumes,
+            );
+            rho += rest_densities[i] * wall;
+            if let Some(partner) = &partners {
+                for &b in partner.lists.neighbors(i) {
+                    let b = b as usize;
+                    rho += partner.masses[b] * poly6.value(x - partner.positions[b]);
+                }
+            }
+            *density = rho;
+            *p = pressure(params, rho, rest_densities[i]);
+        });
+}
+
+/// Paper eq. 5 (symmetric pressure force with the spiky gradient), the Müller viscosity force,
+/// the wall pressure (and friction, if `boundary_viscosity > 0`), and gravity, divided by the
+/// density: accelerations. A wall particle acts as mass `ψ_b = ρ0_i V_b` with its own density
+/// and pressure in the same symmetric form as a fluid neighbour.
+#[allow(clippy::too_many_arguments)]
+fn accelerations(
+    params: &FluidParams,
+    kernels: &Kernels,
+    state: &mut FluidState,
+    walls: Walls<'_>,
+    fluid_lists: &NeighborList,
+    wall_lists: &NeighborList,
+    partners: Option<PartnerView<'_>>,
+    terms: &PairTerms,
+) {
+    let FluidState {
+        positions,
+        velocities,
+        masses,
+        densities,
+        pressures,
+        accelerations,
+        rest_densities,
+        ..
+    } = state;
+    let (positions, velocities, masses, densities, pressures, rest_densities) = (
+        &*positions,
+        &*velocities,
+        &*masses,
+        &*densities,
+        &*pressures,
+        &*rest_densities,
+    );
+    let Kernels {
+        spiky, viscosity, ..
+    } = *kernels;
+    let mu = params.viscosity;
+    let mu_wall = params.boundary_viscosity;
+    let d = params.particle_spacing;
+    let contact =
+        params.wall_contact_stiffness * params.sound_speed * params.sound_speed / (d * d * d * d);
+    let gravity = params.gravity_vector();
+    let muller = params.pressure_force == PressureForce::Muller;
+    accelerations
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, acceleration)| {
+            let (x, v, rho, p) = (positions[i], velocities[i], densities[i], pressures[i]);
+            let inv_rho = 1.0 / rho;
+            let pairing = PressurePair::new(muller, p, rho);
+            let pair = |m: f32, rho_j: f32, p_j: f32| pairing.factor(m, rho_j, p_j);
+            let mut pressure_sum = Vec3::ZERO;
+            let mut viscous_sum = Vec3::ZERO;
+            let (p_over, volume) = (&terms.pressure_over_density2, &terms.volume);
+            let p_over_i = p_over[i];
+            let half_inv_rho = 0.5 * inv_rho;
+            // Symmetric: m_j (p_i/ρ_i² + p_j/ρ_j²); Müller: (m_j/ρ_j)(p_i + p_j)/(2ρ_i).
+            // Four pairs at a time (the kernels' four-lane forms), summed lane by lane in
+            // list order: bit-for-bit the one-pair loop below, in less time.
+            let (fluid_quads, rest) = quads(fluid_lists.neighbors(i));
+            for j in fluid_quads {
+                let [rx, ry, rz] = separations4(x, positions, j);
+                let r2 = rx * rx + ry * ry + rz * rz;
+                let factor = if muller {
+                    gather4(j, |j| volume[j])
+                        * (Vec4::splat(p) + gather4(j, |j| pressures[j]))
+                        * Vec4::splat(half_inv_rho)
+                } else {
+                    gather4(j, |j| masses[j]) * (Vec4::splat(p_over_i) + gather4(j, |j| p_over[j]))
+                };
+                let g = spiky.gradient_factor_r2_x4(r2) * factor;
+                add_lanes(&mut pressure_sum, rx * g, ry * g, rz * g);
+                if mu > 0.0 {
+                    let w = gather4(j, |j| volume[j]) * viscosity.laplacian_r2_x4(r2);
+                    add_relative_velocity_terms(&mut viscous_sum, velocities, v, j, w);
+                }
+            }
+            for &j in rest {
+                let j = j as usize;
+                let r = x - positions[j];
+                let r2 = r.length_squared();
+                let factor = if muller {
+                    volume[j] * (p + pressures[j]) * half_inv_rho
+                } else {
+                    masses[j] * (p_over_i + p_over[j])
+                };
+                pressure_sum += r * (spiky.gradient_factor_r2(r2) * factor);
+                if mu > 0.0 {
+                    viscous_sum += (velocities[j] - v) * (volume[j] * viscosity.laplacian_r2(r2));
+                }
+            }
+            // Partner (body) particles: like fluid neighbours, with their own mass, density and
+            // pressure; the forces on them are computed symmetrically in `partner.rs`.
+            if let Some(partner) = &partners {
+                for &b in partner.lists.neighbors(i) {
+                    let b = b as usize;
+                    let r = x - partner.positions[b];
+                    let (m_b, rho_b) = (partner.masses[b], partner.densities[b]);
+                    pressure_sum += spiky.gradient(r) * pair(m_b, rho_b, partner.pressures[b]);
+                    if mu > 0.0 {
+                        viscous_sum +=
+                            (partner.velocities[b] - v) * (m_b / rho_b * viscosity.laplacian(r));
+                    }
+                }
+            }
+            let (wall_pressure, wall_friction, wall_contact) = wall_terms(
+                &walls,
+                kernels,
+                (mu_wall, d),
+                (x, v, rest_densities[i]),
+                &pairing,
+                wall_lists.neighbors(i),
+            );
+            *acceleration = gravity - pressure_sum - wall_pressure
+                + wall_contact * contact
+                + viscous_sum * (mu * inv_rho)
+                + wall_friction * (mu_wall * inv_rho);
+        });
+}
+
+/// The walls' part of a fluid particle's acceleration, before the division by its density
+/// where that applies: the pressure sum, the friction sum and the contact term over its wall
+/// neighbours `neighbors` (mass ψ_b = ρ0_i V_b, the walls' own density and pressure), four
+/// pairs at a time and lane by lane the one-pair loop.
+fn wall_terms(
+    walls: &Walls<'_>,
+    kernels: &Kernels,
+    (mu_wall, d): (f32, f32),
+    (x, v, rest_density): (Vec3, Vec3, f32),
+    pairing: &PressurePair,
+    neighbors: &[u32],
+) -> (Vec3, Vec3, Vec3) {
+    let (wall_positions, wall_volumes) = (walls.boundary.positions(), walls.boundary.volumes());
+    let (wall_densities, wall_pressures) = (walls.densities, walls.pressures);
+    let wall_friction_factors = walls.boundary.friction_factors();
+    let Kernels {
+        spiky, viscosity, ..
+    } = *kernels;
+    let mut wall_pressure = Vec3::ZERO;
+    let mut wall_friction = Vec3::ZERO;
+    let mut wall_contact = Vec3::ZERO;
+    // Four wall pairs at a time, lane by lane the one-pair loop below.
+    let (wall_quads, rest) = quads(neighbors);
+    for b in wall_quads {
+        let [rx, ry, rz] = separations4(x, wall_positions, b);
+        let r2 = rx * rx + ry * ry + rz * rz;
+        let volumes = gather4(b, |b| wall_volumes[b]);
+        let contact = wall_contact_factor4(r2, d, volumes);
+        add_lanes(&mut wall_contact, rx * contact, ry * contact, rz * contact);
+        let psi = Vec4::splat(rest_density) * volumes;
+        let factor = pairing.factor4(
+            psi,
+            gather4(b, |b| wall_densities[b]),
+            gather4(b, |b| wall_pressures[b]),
+        );
+        let g = spiky.gradient_factor_r2_x4(r2);
+        add_lanes(
+            &mut wall_pressure,
+            rx * g * factor,
+            ry * g * factor,
+            rz * g * factor,
+        );
+        if mu_wall > 0.0 {
+            let w =
+                gather4(b, |b| wall_friction_factors[b]) * volumes * viscosity.laplacian_r2_x4(r2);
+            let (wx, wy, wz) = (
+                Vec4::splat(v.x) * w,
+                Vec4::splat(v.y) * w,
+                Vec4::splat(v.z) * w,
+            );
+            add_lanes(&mut wall_friction, -wx, -wy, -wz);
+        }
+    }
+    for &b in rest {
+        let b = b as usize;
+        let r = x - wall_positions[b];
+        wall_contact += wall_contact_term(r, d, wall_volumes[b]);
+        let psi = rest_density * wall_volumes[b];
+        wall_pressure +=
+            spiky.gradient(r) * pairing.factor(psi, wall_densities[b], wall_pressures[b]);
+        if mu_wall > 0.0 {
+            wall_friction -=
+                v * (wall_friction_factors[b] * wall_volumes[b] * viscosity.laplacian(r));
+        }
+    }
+    (wall_pressure, wall_friction, wall_contact)
+}

@@ -1,0 +1,618 @@
+//! [`NeighborSearch`]: point sets, pair filters, the Verlet skin and the queries.
+
+use crate::chunks::{ChunkBuffer, ChunkSet, CHUNK};
+use crate::error::SearchError;
+use crate::filter::PairFilter;
+use crate::grid::{BucketTable, GridGeometry};
+use crate::list::NeighborList;
+use crate::permutation::Permutation;
+use crate::points::distance2;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Handle of a point set registered with [`NeighborSearch::add_set`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SetId(pub(crate) usize);
+
+impl SetId {
+    /// The set's position in the slice given to [`NeighborSearch::update`].
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+/// Hashed-mode memo slots per query task: one per directly searched target up to this many;
+/// further targets share the last slot (correct, only less memoised).
+const MAX_DIRECT_TARGETS: usize = 8;
+
+#[derive(Debug, Default)]
+struct PointSet {
+    len: usize,
+    /// Whether `table` holds a binning of this set's points.
+    binned: bool,
+    filter: Option<PairFilter>,
+    table: BucketTable,
+}
+
+/// Multi-set uniform-grid neighbour search. See the crate documentation.
+#[derive(Debug)]
+pub struct NeighborSearch {
+    radius: f32,
+    sets: Vec<PointSet>,
+    /// `searches[query * n_sets + target]`
+    searches: Vec<bool>,
+    /// `lists[query * n_sets + target]`, valid where `searches` is set after an update.
+    lists: Vec<NeighborList>,
+    updated: bool,
+    geometry: GridGeometry,
+    chunks: Vec<ChunkSet>,
+    /// Scratch: the targets one query set searches directly in an update.
+    direct: Vec<usize>,
+    /// Verlet skin (m): extra search distance of the reused candidate lists; 0 disables them.
+    skin: f32,
+    /// `candidates[query * n_sets + target]`: pairs closer than `radius + skin` at the last
+    /// rebuild, for directly searched pairs (skin > 0 only).
+    candidates: Vec<NeighborList>,
+    /// Each set's positions at the last rebuild of the candidates.
+    reference: Vec<Vec<Vec3>>,
+    /// Whether `candidates` and `reference` describe the current sets, searches and filters.
+    candidates_valid: bool,
+    /// Updates and candidate rebuilds so far.
+    counts: SearchCounts,
+    /// One bit per skin update, newest lowest: whether it rescanned the grid.
+    recent_rescans: u8,
+    /// Updates left that scan without the skin, after it rescanned at most recent updates.
+    plain_updates_left: u32,
+}
+
+/// With a skin, when at least this many of the last eight updates rescanned the grid, the
+/// next [`PLAIN_UPDATES`] scan at the bare radius instead: a rescan at `radius + skin` plus
+/// the filter costs about twice a bare scan, so past about half the updates the skin only
+/// costs. Measured on the dam-break with IISPH (L/20, steps of up to 4 ms, skin 0.2 h): the
+/// skin rescanned at 98 % of the updates, 3.8–4.4 ms of search a step before this rule,
+/// 2.4–2.6 ms with it (the same lists: metrics.csv byte-identical). Box-drop with WCSPH
+/// (rescans at 38 % of its steps) never triggers it; with four of eight instead it scanned at
+/// 65 % of the steps and took 8.8–9.9 ms a step against 8.2–9.3.
+const SKIN_RESCANS_OF_EIGHT: u32 = 6;
+
+/// Updates without the skin once it stopped paying (see [`SKIN_RESCANS_OF_EIGHT`]).
+const PLAIN_UPDATES: u32 = 32;
+
+/// How many updates a [`NeighborSearch`] has done, and how many of them rebuilt the grid.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SearchCounts {
+    /// Calls of [`NeighborSearch::update`] that succeeded.
+    pub updates: u64,
+    /// Updates that binned the points and scanned the grid; without a skin, every update.
+    pub rebuilds: u64,
+}
+
+impl NeighborSearch {
+    /// A search for neighbours strictly closer than `radius` (m).
+    pub fn new(radius: f32) -> Result<Self, SearchError> {
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(SearchError::InvalidRadius(radius));
+        }
+        Ok(Self {
+            radius,
+            sets: Vec::new(),
+            searches: Vec::new(),
+            lists: Vec::new(),
+            updated: false,
+            geometry: GridGeometry::default(),
+            chunks: Vec::new(),
+            direct: Vec::new(),
+            skin: 0.0,
+            candidates: Vec::new(),
+            reference: Vec::new(),
+            candidates_valid: false,
+            counts: SearchCounts::default(),
+            recent_rescans: 0,
+            plain_updates_left: 0,
+        })
+    }
+
+    /// Sets the Verlet skin (m): with `skin > 0`, an update scans the grid for pairs closer
+    /// than `radius + skin` only when the two largest moves of any particles since the last
+    /// such scan add up to the skin, and otherwise filters those candidates by the current
+    /// distances. The lists are exactly those of a search without a skin (the same pairs in
+    /// the same order); only the cost changes: fewer grid scans, each with more candidates,
+    /// plus a filter pass per update. When the skin rescanned at most of the recent updates
+    /// (six of the last eight), the next 32 updates scan at the bare radius, and then the skin
+    /// is tried again: the lists are the same either way. [`cell_order`](Self::cell_order)
+    /// then reflects the binning of the last scan. `0` (the default) scans on every update.
+    ///
+    /// Fails unless `skin` is 0 or finite and at least 10⁻³ of the radius.
+    pub fn set_skin(&mut self, skin: f32) -> Result<(), SearchError> {
+        if !(skin == 0.0 || (skin.is_finite() && skin >= 1e-3 * self.radius)) {
+            return Err(SearchError::InvalidSkin {
+                skin,
+                radius: self.radius,
+            });
+        }
+        self.skin = skin;
+        self.candidates_valid = false;
+        self.updated = false;
+        self.recent_rescans = 0;
+        self.plain_updates_left = 0;
+        Ok(())
+    }
+
+    /// The radius a grid scan searches: the radius plus the skin (m). Sorting a set by
+    /// [`cell_order_of`] with it matches the scans' cells, so their lists come out ascending
+    /// without sorting.
+    pub fn scan_radius(&self) -> f32 {
+        self.radius + self.skin
+    }
+
+    /// The Verlet skin in metres (0 when disabled).
+    pub fn skin(&self) -> f32 {
+        self.skin
+    }
+
+    /// Updates and grid rebuilds done so far.
+    pub fn counts(&self) -> SearchCounts {
+        self.counts
+    }
+
+    /// The search radius in metres.
+    pub fn radius(&self) -> f32 {
+        self.radius
+    }
+
+    /// Registers a new, empty point set. Its positions are the next slice given to
+    /// [`update`](Self::update). A new set searches nothing until [`enable_search`](Self::enable_search).
+    pub fn add_set(&mut self) -> SetId {
+        let old = self.sets.len();
+        let new = old + 1;
+        let mut searches = vec![false; new * new];
+        let mut lists: Vec<NeighborList> =
+            (0..new * new).map(|_| NeighborList::default()).collect();
+        for q in 0..old {
+            for t in 0..old {
+                searches[q * new + t] = self.searches[q * old + t];
+                lists[q * new + t] = std::mem::take(&mut self.lists[q * old + t]);
+            }
+        }
+        self.searches = searches;
+        self.lists = lists;
+        self.candidates = (0..new * new).map(|_| NeighborList::default()).collect();
+        self.reference.push(Vec::new());
+        self.sets.push(PointSet::default());
+        self.updated = false;
+        self.candidates_valid = false;
+        SetId(old)
+    }
+
+    /// Number of registered sets.
+    pub fn set_count(&self) -> usize {
+        self.sets.len()
+    }
+
+    fn check_set(&self, set: SetId) -> Result<(), SearchError> {
+        if set.0 < self.sets.len() {
+            Ok(())
+        } else {
+            Err(SearchError::UnknownSet(set.0))
+        }
+    }
+
+    /// Makes `query` search each of `targets` (itself included, if listed) from the next update on.
+    pub fn enable_search(&mut self, query: SetId, targets: &[SetId]) -> Result<(), SearchError> {
+        self.check_set(query)?;
+        for &t in targets {
+            self.check_set(t)?;
+        }
+        let n = self.sets.len();
+        for &t in targets {
+            self.searches[query.0 * n + t.0] = true;
+        }
+        self.updated = false;
+        self.candidates_valid = false;
+        Ok(())
+    }
+
+    /// Stops `query` from searching `target`.
+    pub fn disable_search(&mut self, query: SetId, target: SetId) -> Result<(), SearchError> {
+        self.check_set(query)?;
+        self.check_set(target)?;
+        let n = self.sets.len();
+        self.searches[query.0 * n + target.0] = false;
+        // Which lists are transposes may change, and with it which need candidates.
+        self.candidates_valid = false;
+        Ok(())
+    }
+
+    /// Sets (or, with `None`, removes) the excluded pairs within `set`: the paper's
+    /// spring-aware search. The filter's size must match the set's size at each update.
+    pub fn set_pair_filter(
+        &mut self,
+        set: SetId,
+        filter: Option<PairFilter>,
+    ) -> Result<(), SearchError> {
+        self.check_set(set)?;
+        self.sets[set.0].filter = filter;
+        self.updated = false;
+        self.candidates_valid = false;
+        Ok(())
+    }
+
+    /// The pair filter of `set`, if any.
+    pub fn pair_filter(&self, set: SetId) -> Result<Option<&PairFilter>, SearchError> {
+        self.check_set(set)?;
+        Ok(self.sets[set.0].filter.as_ref())
+    }
+
+    /// Rebuilds the grid and every enabled neighbour list from the sets' positions, given in
+    /// [`SetId`] order. Buffers are reused between calls.
+    pub fn update(&mut self, positions: &[&[Vec3]]) -> Result<(), SearchError> {
+        let n_sets = self.sets.len();
+        if positions.len() != n_sets {
+            return Err(SearchError::SetCountMismatch {
+                expected: n_sets,
+                found: positions.len(),
+            });
+        }
+        for (s, p) in positions.iter().enumerate() {
+            if p.len() > u32::MAX as usize {
+                return Err(SearchError::TooManyParticles(p.len()));
+            }
+            if let Some(filter) = &self.sets[s].filter {
+                if filter.len() != p.len() {
+                    return Err(SearchError::SizeMismatch {
+                        expected: p.len(),
+                        found: filter.len(),
+                    });
+                }
+            }
+        }
+        self.updated = false;
+        if self.skin == 0.0 || self.plain_updates_left > 0 {
+            if self.skin > 0.0 {
+                self.plain_updates_left -= 1;
+                self.candidates_valid = false;
+            }
+            self.scan_grid(positions, self.radius, false)?;
+            self.fill_transposes(positions, false);
+        } else {
+            // A non-finite position counts as an infinite move, so the scan, which checks
+            // every position, reports it.
+            let rescan = !self.candidates_valid || self.moved_beyond_skin(positions);
+            self.recent_rescans = (self.recent_rescans << 1) | u8::from(rescan);
+            if self.recent_rescans.count_ones() >= SKIN_RESCANS_OF_EIGHT {
+                self.recent_rescans = 0;
+                self.plain_updates_left = PLAIN_UPDATES;
+            }
+            if rescan {
+                self.candidates_valid = false;
+                self.scan_grid(positions, self.scan_radius(), true)?;
+                // Transposed pairs get transposed candidates, filtered in parallel below like
+                // the others (the distance test is symmetric, so the lists are the same).
+                self.fill_transposes(positions, true);
+                for (reference, p) in self.reference.iter_mut().zip(positions) {
+                    reference.clear();
+                    reference.extend_from_slice(p);
+                }
+                self.candidates_valid = true;
+            }
+            for q in 0..n_sets {
+                for t in 0..n_sets {
+                    if self.searches[q * n_sets + t] {
+                        self.filter_candidates(q, t, positions[q], positions[t]);
+                    }
+                }
+            }
+        }
+        self.updated = true;
+        self.counts.updates += 1;
+        Ok(())
+    }
+
+    /// Fills every transposed pair's list (or, with `candidates`, its candidate list) from the
+    /// opposite pair's.
+    fn fill_transposes(&mut self, positions: &[&[Vec3]], candidates: bool) {
+        let n_sets = self.sets.len();
+        for (q, query) in positions.iter().enumerate() {
+            for t in 0..n_sets {
+                if self.searches[q * n_sets + t] && self.transposed(q, t) {
+                    let lists = if candidates {
+                        &mut self.candidates
+                    } else {
+                        &mut self.lists
+                    };
+                    let mut list = std::mem::take(&mut lists[q * n_sets + t]);
+                    list.transpose_from(&lists[t * n_sets + q], query.len());
+                    lists[q * n_sets + t] = list;
+                }
+            }
+        }
+    }
+
+    /// Bins every set and searches every directly searched pair within `radius`, writing the
+    /// lists (or, with `into_candidates`, the skin's candidate lists).
+    fn scan_grid(
+        &mut self,
+        positions: &[&[Vec3]],
+        radius: f32,
+        into_candidates: bool,
+    ) -> Result<(), SearchError> {
+        let n_sets = self.sets.len();
+        let geometry = GridGeometry::enclosing(positions, radius)?;
+        let same_cells = geometry.same_cells(&self.geometry);
+        self.geometry = geometry;
+        for (set, p) in self.sets.iter_mut().zip(positions) {
+            // A static set (walls) in unchanged cells keeps its bins.
+            if !(same_cells && set.binned && set.table.holds(p)) {
+                set.table.rebuild(&self.geometry, p);
+                set.binned = true;
+            }
+            set.len = p.len();
+        }
+        let mut direct = std::mem::take(&mut self.direct);
+        for (q, query) in positions.iter().enumerate() {
+            direct.clear();
+            direct.extend(
+                (0..n_sets).filter(|&t| self.searches[q * n_sets + t] && !self.transposed(q, t)),
+            );
+            if !direct.is_empty() {
+                self.query_set(q, &direct, query, into_candidates);
+            }
+        }
+        self.direct = direct;
+        self.counts.rebuilds += 1;
+        Ok(())
+    }
+
+    /// True when a set changed size, or when the two largest moves of any particles since the
+    /// last rebuild (over all sets) add up to the skin, less 10⁻⁴ of `radius + skin` so that
+    /// the `f32` rounding of the distance tests can never lose a pair. Otherwise no pair can
+    /// have closed in by more than that sum, so every pair now closer than the radius was
+    /// closer than `radius + skin` at the last rebuild.
+    fn moved_beyond_skin(&self, positions: &[&[Vec3]]) -> bool {
+        let budget = self.skin - 1e-4 * (self.radius + self.skin);
+        let mut top = Top2::default();
+        for (p, reference) in positions.iter().zip(&self.reference) {
+            if p.len() != reference.len() {
+                return true;
+            }
+            let set_top = p
+                .par_iter()
+                .zip(reference.par_iter())
+                .fold(Top2::default, |top, (&a, &b)| top.with(distance2(a, b)))
+                .reduce(Top2::default, Top2::merge);
+            top = top.merge(set_top);
+        }
+        top.first.sqrt() + top.second.sqrt() >= budget
+    }
+
+    /// `lists[q → t]` = the candidates of `q → t` closer than the radius now, in their order.
+    fn filter_candidates(&mut self, q: usize, t: usize, query: &[Vec3], target: &[Vec3]) {
+        let n_sets = self.sets.len();
+        let n_chunks = query.len().div_ceil(CHUNK);
+        if self.chunks.len() < n_chunks {
+            self.chunks.resize_with(n_chunks, ChunkSet::default);
+        }
+        for chunk in &mut self.chunks[..n_chunks] {
+            if chunk.buffers.is_empty() {
+                chunk.buffers.push(ChunkBuffer::default());
+            }
+        }
+        let radius2 = self.radius * self.radius;
+        let candidates = &self.candidates[q * n_sets + t];
+        self.chunks[..n_chunks]
+            .par_iter_mut()
+            .zip(query.par_chunks(CHUNK))
+            .enumerate()
+            .for_each(|(c, (chunk, points))| {
+                let buffer = &mut chunk.buffers[0];
+                buffer.counts.clear();
+                let first = c * CHUNK;
+                let offsets = candidates.offsets();
+                let span = offsets[first]..offsets[first + points.len()];
+                if buffer.indices.len() < span.len() {
+                    buffer.indices.resize(span.len(), 0);
+                }
+                let mut write = 0;
+                for (k, &p) in points.iter().enumerate() {
+                    let start = write;
+                    for &j in candidates.neighbors(first + k) {
+                        buffer.indices[write] = j;
+                        write += usize::from(distance2(p, target[j as usize]) < radius2);
+                    }
+                    buffer.counts.push((write - start) as u32);
+                }
+                buffer.used = write;
+            });
+        let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
+        list.assemble(&self.chunks[..n_chunks], 0, query.len());
+        self.lists[q * n_sets + t] = list;
+    }
+
+    /// Whether the `query` → `target` list is the transpose of `target` → `query` rather than
+    /// a search of its own: for distinct sets that search each other, the set added later
+    /// takes the transpose. The distance test is symmetric in `f32` (`a − b` is exactly
+    /// `−(b − a)`), so the lists are exactly those a search would give, and ascending.
+    fn transposed(&self, query: usize, target: usize) -> bool {
+        let n = self.sets.len();
+        query > target && self.searches[target * n + query]
+    }
+
+    /// Searches each of `targets` for every particle of set `q`, computing the reachable
+    /// cells of each query point once for all targets.
+    fn query_set(&mut self, q: usize, targets: &[usize], query: &[Vec3], into_candidates: bool) {
+        let n_chunks = query.len().div_ceil(CHUNK);
+        if self.chunks.len() < n_chunks {
+            self.chunks.resize_with(n_chunks, ChunkSet::default);
+        }
+        for chunk in &mut self.chunks[..n_chunks] {
+            if chunk.buffers.len() < targets.len() {
+                chunk
+                    .buffers
+                    .resize_with(targets.len(), ChunkBuffer::default);
+            }
+        }
+        let geometry = &self.geometry;
+        let sets = &self.sets;
+        self.chunks[..n_chunks]
+            .par_iter_mut()
+            .zip(query.par_chunks(CHUNK))
+            .enumerate()
+            .for_each(|(c, (chunk, points))| {
+                for buffer in &mut chunk.buffers[..targets.len()] {
+                    buffer.counts.clear();
+                    buffer.used = 0;
+                }
+                let mut scratch: [crate::grid::QueryScratch; MAX_DIRECT_TARGETS] =
+                    Default::default();
+                let mut point = crate::grid::QueryPoint::default();
+                for (k, &p) in points.iter().enumerate() {
+                    let i = (c * CHUNK + k) as u32;
+                    geometry.query_point(p, &mut point);
+                    for (slot, (&t, buffer)) in
+                        targets.iter().zip(chunk.buffers.iter_mut()).enumerate()
+                    {
+                        let same_set = q == t;
+                        let skip = if same_set { i } else { u32::MAX };
+                        let start = buffer.used;
+                        let mut end = start;
+                        sets[t].table.gather(
+                            geometry,
+                            p,
+                            &point,
+                            skip,
+                            &mut scratch[slot.min(MAX_DIRECT_TARGETS - 1)],
+                            &mut buffer.indices,
+                            &mut end,
+                        );
+                        let found = &mut buffer.indices[start..end];
+                        if !found.is_sorted() {
+                            found.sort_unstable();
+                        }
+                        if same_set {
+                            if let Some(filter) = &sets[q].filter {
+                                end = remove_sorted(
+                                    &mut buffer.indices,
+                                    start,
+                                    end,
+                                    filter.excluded(i),
+                                );
+                            }
+                        }
+                        buffer.used = end;
+                        buffer.counts.push((end - start) as u32);
+                    }
+                }
+            });
+        let n_sets = self.sets.len();
+        let lists = if into_candidates {
+            &mut self.candidates
+        } else {
+            &mut self.lists
+        };
+        for (slot, &t) in targets.iter().enumerate() {
+            lists[q * n_sets + t].assemble(&self.chunks[..n_chunks], slot, query.len());
+        }
+    }
+
+    /// The neighbour list of `query` in `target` from the last [`update`](Self::update): for each
+    /// particle of `query`, indices into `target`.
+    pub fn neighbors(&self, query: SetId, target: SetId) -> Result<&NeighborList, SearchError> {
+        self.check_set(query)?;
+        self.check_set(target)?;
+        let n = self.sets.len();
+        if !self.updated || !self.searches[query.0 * n + target.0] {
+            return Err(SearchError::PairNotSearched {
+                query: query.0,
+                target: target.0,
+            });
+        }
+        Ok(&self.lists[query.0 * n + target.0])
+    }
+
+    /// The permutation that puts `set` into the grid's cell order as of the last update
+    /// (x fastest, then y, then z; hashed buckets for sparse clouds). Apply it to every SoA array
+    /// of the set, then call [`update`](Self::update) again. With a skin, this is the binning of
+    /// the last grid scan, which depends on when the scans happened; [`cell_order_of`] depends
+    /// on the positions alone.
+    pub fn cell_order(&self, set: SetId) -> Result<Permutation, SearchError> {
+        self.check_set(set)?;
+        if !self.updated {
+            return Err(SearchError::PairNotSearched {
+                query: set.0,
+                target: set.0,
+            });
+        }
+        Permutation::from_new_to_old(self.sets[set.0].table.sorted_indices().to_vec())
+    }
+}
+
+/// The permutation (new → old) that puts `positions` into the cell order of a grid of cells
+/// about `radius` wide, on the same lattice of cell faces as every search of that radius (its
+/// origin snapped to whole cells), over the positions' bounding box: x fastest, then y, then z (hashed buckets
+/// for sparse clouds), stable within a cell. It depends on the positions alone, not on any
+/// search's history, so a run that reorders by it stays reproducible whatever its searches
+/// reused (see [`NeighborSearch::set_skin`]).
+///
+/// Fails on a bad radius, non-finite positions or an extent too large for the radius.
+pub fn cell_order_of(positions: &[Vec3], radius: f32) -> Result<Permutation, SearchError> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(SearchError::InvalidRadius(radius));
+    }
+    if positions.len() > u32::MAX as usize {
+        return Err(SearchError::TooManyParticles(positions.len()));
+    }
+    let geometry = GridGeometry::enclosing(&[positions], radius)?;
+    let mut table = BucketTable::default();
+    table.rebuild(&geometry, positions);
+    Permutation::from_new_to_old(table.sorted_indices().to_vec())
+}
+
+/// The two largest squared moves seen (0 when fewer). Order-independent, so a parallel
+/// reduction gives the same result for any split.
+#[derive(Debug, Clone, Copy, Default)]
+struct Top2 {
+    first: f32,
+    second: f32,
+}
+
+impl Top2 {
+    #[inline]
+    fn with(self, value: f32) -> Self {
+        // A NaN move (a non-finite position) counts as infinite: it forces the scan, which
+        // reports the position.
+        let value = if value.is_nan() { f32::INFINITY } else { value };
+        if value > self.first {
+            Self {
+                first: value,
+                second: self.first,
+            }
+        } else if value > self.second {
+            Self {
+                first: self.first,
+                second: value,
+            }
+        } else {
+            self
+        }
+    }
+
+    fn merge(self, other: Self) -> Self {
+        self.with(other.first).with(other.second)
+    }
+}
+
+/// Removes from `buf[start..end]` (sorted ascending) every value of `excluded` (sorted
+/// ascending), compacting in place; returns the new end. A branch-free two-pointer merge: each
+/// step advances the list, the exclusions, or both.
+fn remove_sorted(buf: &mut [u32], start: usize, end: usize, excluded: &[u32]) -> usize {
+    let (mut read, mut write, mut e) = (start, start, 0);
+    while read < end && e < excluded.len() {
+        let (v, x) = (buf[read], excluded[e]);
+        buf[write] = v;
+        write += usize::from(v < x);
+        read += usize::from(v <= x);
+        e += usize::from(v >= x);
+    }
+    buf.copy_within(read..end, write);
+    write + (end - read)
+}

@@ -1,0 +1,292 @@
+//! From a [`Scene`] to a [`Simulation`]: water sampled at the fluid's spacing, the tank's
+//! wall particles, the body with its springs and fixed particles, the coupling.
+
+use crate::actuation::Pulse;
+use crate::error::SceneError;
+use crate::model::{
+    BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles, Scene, SceneKind,
+};
+use crate::points::carve;
+use crate::simulation::{BodyLayout, Setup, Simulation};
+use glam::Vec3;
+use springsph_coupling::{BodyVolumes, CoupledSimulation, CouplingParams};
+use springsph_fluid::{sampling, Boundary, FluidSolver, FluidState};
+use springsph_softbody::{shapes, BodyParams, BodyState, Integrator, SoftBody, Springs};
+
+/// Builds `scene` (checking it first, [`Scene::validate`]). A body overlapping the water is
+/// not an error: the water it overlaps is carved away, keeping `(d + l0)/2` between them,
+/// which is how a submerged body is placed.
+pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
+    scene.validate()?;
+    let params = scene.fluid.clone();
+    params.validate()?;
+    let d = params.particle_spacing;
+    let mut water = water(scene)?;
+    let built = scene.body.as_ref().map(build_body).transpose()?;
+    let body_spacing = scene.body.as_ref().map_or(d, |b| b.spacing);
+    if let Some((body, _)) = &built {
+        // Body particles sit l0/2 + d/2 from the nearest fluid particle, as at a wall.
+        let before = water.len();
+        carve(
+            &mut water,
+            body.state().positions(),
+            0.5 * (d + body_spacing),
+        );
+        if water.len() < before {
+            log::info!(
+                "{}: removed {} fluid particles overlapping the body",
+                scene.name,
+                before - water.len()
+            );
+        }
+        if water.is_empty() {
+            return Err(SceneError::InvalidValue {
+                key: "water".into(),
+                value: format!("{:?}..{:?}", scene.water.min, scene.water.max),
+                rule: "lies entirely inside the body: no fluid particle is left".into(),
+            });
+        }
+    }
+    let (tank_min, tank_max) = (
+        Vec3::from_array(scene.tank.min),
+        Vec3::from_array(scene.tank.max),
+    );
+    let mass = sampling::lattice_mass(&params)?;
+    let state = FluidState::new(water, mass, params.rest_density)?;
+    let boundary = tank(scene, mass / params.rest_density)?;
+    let setup = Setup {
+        tank_min,
+        tank_max,
+        fluid_spacing: d,
+        support_radius: params.support_radius,
+        body_spacing,
+        rest_density: params.rest_density,
+        gravity: f64::from(params.gravity_vector().length()),
+        fluid_particle_volume: mass / params.rest_density,
+        water_width: scene.water.max[0] - scene.water.min[0],
+        water_height: scene.water.max[1] - scene.water.min[1],
+        settle_time: scene.settle_time,
+    };
+    let solver = FluidSolver::new(params, state, boundary)?;
+    let (body, layout) = built.unzip();
+    let pulse = pulse(scene, body.as_ref(), layout.as_ref())?;
+    let mut coupled = CoupledSimulation::new(solver, body, coupling(scene, body_spacing))?;
+    let settling = scene.settle_time > 0.0;
+    coupled
+        .fluid_mut()
+        .set_velocity_damping(if settling { scene.settle_damping } else { 0.0 })?;
+    Ok(Simulation {
+        coupled,
+        layout,
+        pulse,
+        setup,
+        settling,
+    })
+}
+
+/// The water block's particles, hydrostatically compressed in the `hydrostatic` scene.
+fn water(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
+    let d = scene.fluid.particle_spacing;
+    let mut water = sampling::block(
+        Vec3::from_array(scene.water.min),
+        Vec3::from_array(scene.water.max),
+        d,
+    )?;
+    let (tank_min, tank_max) = (
+        Vec3::from_array(scene.tank.min),
+        Vec3::from_array(scene.tank.max),
+    );
+    if water
+        .iter()
+        .any(|p| !(p.cmpgt(tank_min).all() && p.cmplt(tank_max).all()))
+    {
+        return Err(SceneError::Invalid(
+            "water must lie inside the tank (water.min/max within tank.min/max)".into(),
+        ));
+    }
+    if scene.kind == SceneKind::Hydrostatic {
+        sampling::compress_hydrostatically(
+            &mut water,
+            &scene.fluid,
+            scene.water.min[1],
+            scene.water.max[1],
+        )?;
+    }
+    Ok(water)
+}
+
+/// The tank's wall particles of lattice volume `volume`, with the floor's and the sides'
+/// friction factors.
+fn tank(scene: &Scene, volume: f32) -> Result<Boundary, SceneError> {
+    let (tank_min, tank_max) = (
+        Vec3::from_array(scene.tank.min),
+        Vec3::from_array(scene.tank.max),
+    );
+    let walls = sampling::box_tank(
+        tank_min,
+        tank_max,
+        scene.fluid.particle_spacing,
+        scene.tank.wall_layers,
+        scene.tank.open_top,
+    )?;
+    let friction: Vec<f32> = walls
+        .iter()
+        .map(|p| {
+            if p.y < tank_min.y {
+                scene.tank.floor_friction
+            } else {
+                scene.tank.side_friction
+            }
+        })
+        .collect();
+    Ok(Boundary::with_volume(walls, volume)?.with_friction_factors(friction)?)
+}
+
+/// The coupling parameters of the scene.
+fn coupling(scene: &Scene, body_spacing: f32) -> CouplingParams {
+    CouplingParams {
+        body_volumes: match scene.coupling.body_volumes {
+            BodyVolumeModel::Akinci => BodyVolumes::Akinci,
+            BodyVolumeModel::Lattice => BodyVolumes::Lattice {
+                spacing: body_spacing,
+            },
+        },
+        length_ratio_threshold: scene.coupling.length_ratio_threshold,
+        min_length_ratio_density: scene.coupling.min_length_ratio_density,
+        max_length_ratio_density: scene.coupling.max_length_ratio_density,
+        body_rest_density: scene.fluid.rest_density,
+        ..CouplingParams::default()
+    }
+}
+
+/// The bell's pulse, if the scene asks for one (only a bell can pulse).
+fn pulse(
+    scene: &Scene,
+    body: Option<&SoftBody>,
+    layout: Option<&BodyLayout>,
+) -> Result<Option<Pulse>, SceneError> {
+    let Some(settings) = scene.body.as_ref().and_then(|b| b.pulse.clone()) else {
+        return Ok(None);
+    };
+    match (layout, body) {
+        (Some(BodyLayout::Bell { centre, radius }), Some(b)) => {
+            let springs = b.springs();
+            Ok(Some(Pulse::new(
+                settings,
+                b.state().positions(),
+                springs.first(),
+                springs.second(),
+                springs.rest_lengths(),
+                *centre,
+                *radius,
+            )))
+        }
+        _ => Err(SceneError::Invalid(
+            "body.pulse needs a bell (body.shape = { bell = ... })".into(),
+        )),
+    }
+}
+
+/// Builds the scene's body: particles, fixed rim, springs by radius, integrator.
+fn build_body(settings: &BodySettings) -> Result<(SoftBody, BodyLayout), SceneError> {
+    let l0 = settings.spacing;
+    let (points, rim, layout) = body_points(&settings.shape, l0)?;
+    let mass = shapes::particle_mass(settings.specific_gravity, l0)?;
+    let mut state = BodyState::new(points, mass)?;
+    match settings.fixed {
+        FixedParticles::None => {}
+        FixedParticles::SheetRim => {
+            if rim.is_empty() {
+                return Err(SceneError::InvalidValue {
+                    key: "body.fixed".into(),
+                    value: "\"sheet-rim\"".into(),
+                    rule: "needs a sheet or a bell (body.shape)".into(),
+                });
+            }
+            state.fix(&rim)?;
+        }
+        FixedParticles::All => {
+            let all: Vec<usize> = (0..state.len()).collect();
+            state.fix(&all)?;
+        }
+    }
+    let springs = Springs::by_radius(
+        state.positions(),
+        settings.connection_radius * l0,
+        settings.stiffness,
+        settings.damping,
+    )?;
+    let integrator = match settings.integrator {
+        BodyIntegrator::Implicit => Integrator::ImplicitEuler,
+        BodyIntegrator::Explicit => Integrator::SymplecticEuler {
+            max_substeps: 100_000,
+        },
+    };
+    let body = SoftBody::new(
+        state,
+        springs,
+        BodyParams {
+            integrator,
+            ..BodyParams::default()
+        },
+    )?;
+    Ok((body, layout))
+}
+
+/// A body shape's particles at spacing `l0`, its rim (the particles `sheet-rim` fixes) and
+/// its layout.
+fn body_points(
+    shape: &BodyShape,
+    l0: f32,
+) -> Result<(Vec<Vec3>, Vec<usize>, BodyLayout), SceneError> {
+    Ok(match shape {
+        BodyShape::Sheet {
+            min,
+            nx,
+            nz,
+            layers,
+        } => {
+            let points = shapes::sheet(Vec3::from_array(*min), *nx, *nz, *layers, l0)?;
+            let rim: Vec<usize> = (0..points.len())
+                .filter(|&k| {
+                    let (x, z) = (k % nx, (k / nx) % nz);
+                    x == 0 || z == 0 || x == nx - 1 || z == nz - 1
+                })
+                .collect();
+            (points, rim, BodyLayout::Sheet)
+        }
+        BodyShape::Box { min, counts } => {
+            let [nx, ny, nz] = *counts;
+            let points = shapes::box_lattice(Vec3::from_array(*min), nx, ny, nz, l0)?;
+            let interior = box_interior(*counts);
+            (points, Vec::new(), BodyLayout::Box { interior })
+        }
+        BodyShape::Bell { centre, radius } => {
+            let centre = Vec3::from_array(*centre);
+            let points = shapes::hemisphere(centre, *radius, l0)?;
+            let rim: Vec<usize> = (0..points.len())
+                .filter(|&k| points[k].y - centre.y < 0.5 * l0)
+                .collect();
+            let layout = BodyLayout::Bell {
+                centre,
+                radius: *radius,
+            };
+            (points, rim, layout)
+        }
+    })
+}
+
+/// Which particles of a `counts` box lattice (x fastest) are interior (on no face).
+pub(crate) fn box_interior(counts: [usize; 3]) -> Vec<bool> {
+    let [nx, ny, nz] = counts;
+    let mut interior = Vec::with_capacity(nx * ny * nz);
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let inner = |i: usize, n: usize| i > 0 && i + 1 < n;
+                interior.push(inner(x, nx) && inner(y, ny) && inner(z, nz));
+            }
+        }
+    }
+    interior
+}

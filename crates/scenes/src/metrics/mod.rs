@@ -1,0 +1,172 @@
+//! What a run measures: one [`Metric`] per concern, each in its own file, sampled at every
+//! output frame into the run's [`MetricsTable`] (`metrics.csv`) and reported once at the end
+//! as typed fields of `summary.json` ([`SceneReport`]).
+//!
+//! Every scene has [`FluidMetrics`]; a scene with a body adds [`BodyMetrics`]; the scene kind
+//! adds its own: [`DamBreakMetrics`], [`HydrostaticMetrics`], [`FallingBoxMetrics`],
+//! [`JellyfishMetrics`] (`membrane` and `box-drop` need none of their own).
+
+mod body;
+mod dam_break;
+mod falling_box;
+mod fluid;
+mod hydrostatic;
+mod jellyfish;
+mod membrane;
+mod probe;
+
+pub use body::{BodyMetrics, BodyReport};
+pub use dam_break::{DamBreakMetrics, DamBreakReport};
+pub use falling_box::{
+    free_surface_height, inside_solid, settle_time, submerged_fraction, FallingBoxMetrics,
+    FallingBoxReport,
+};
+pub use fluid::{FluidMetrics, FluidReport};
+pub use hydrostatic::{bottom_pressure, HydrostaticMetrics, HydrostaticReport};
+pub use jellyfish::{BellCrossings, JellyfishMetrics, JellyfishReport};
+pub use membrane::below_membrane;
+pub use probe::{FrameRow, Metric, MetricsTable};
+
+use crate::model::{Scene, SceneKind};
+use crate::simulation::Simulation;
+use serde::{Deserialize, Serialize};
+
+/// The metrics of a scene's kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum KindMetrics {
+    /// `dam-break`.
+    DamBreak(DamBreakMetrics),
+    /// `hydrostatic`.
+    Hydrostatic(HydrostaticMetrics),
+    /// `falling-box` (with a body).
+    FallingBox(FallingBoxMetrics),
+    /// `jellyfish` (with a pulsing bell).
+    Jellyfish(JellyfishMetrics),
+    /// None of its own.
+    None,
+}
+
+/// The report of a scene's kind, its fields merged into `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum KindReport {
+    /// `dam-break`.
+    DamBreak(DamBreakReport),
+    /// `hydrostatic`.
+    Hydrostatic(HydrostaticReport),
+    /// `falling-box`.
+    FallingBox(FallingBoxReport),
+    /// `jellyfish`.
+    Jellyfish(JellyfishReport),
+}
+
+/// Everything a run reports at its end: the typed fields of `summary.json` besides its counts
+/// and timings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SceneReport {
+    /// The scene's one-line description.
+    pub description: String,
+    /// The fluid.
+    #[serde(flatten)]
+    pub fluid: FluidReport,
+    /// The body, if the scene has one.
+    #[serde(flatten)]
+    pub body: Option<BodyReport>,
+    /// The scene kind's own.
+    #[serde(flatten)]
+    pub kind: Option<KindReport>,
+}
+
+impl SceneReport {
+    /// The report as a JSON object, its keys in alphabetical order (as `summary.json` lists
+    /// them; values as `serde_json` gives them, `f32` widened to `f64`).
+    pub fn to_json(&self) -> serde_json::Map<String, serde_json::Value> {
+        match serde_json::to_value(self) {
+            Ok(serde_json::Value::Object(map)) => map,
+            // A struct of numbers, strings and arrays always serialises to an object.
+            _ => serde_json::Map::new(),
+        }
+    }
+
+    /// The value of the field `key` as a number, if the report has it and it is one.
+    pub fn number(&self, key: &str) -> Option<f64> {
+        self.to_json().get(key).and_then(serde_json::Value::as_f64)
+    }
+}
+
+/// All the metrics of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneMetrics {
+    fluid: FluidMetrics,
+    kind: KindMetrics,
+    body: Option<BodyMetrics>,
+}
+
+impl SceneMetrics {
+    /// The metrics `scene` asks for, for its simulation as built.
+    pub fn new(scene: &Scene, sim: &Simulation) -> Self {
+        let kind = match scene.kind {
+            SceneKind::DamBreak => KindMetrics::DamBreak(DamBreakMetrics::default()),
+            SceneKind::Hydrostatic => KindMetrics::Hydrostatic(HydrostaticMetrics::default()),
+            SceneKind::FallingBox if sim.body().is_some() => {
+                KindMetrics::FallingBox(FallingBoxMetrics)
+            }
+            SceneKind::Jellyfish if sim.pulse().is_some() => {
+                KindMetrics::Jellyfish(JellyfishMetrics)
+            }
+            _ => KindMetrics::None,
+        };
+        Self {
+            fluid: FluidMetrics::default(),
+            kind,
+            body: sim.body().map(|_| BodyMetrics::new(sim)),
+        }
+    }
+
+    /// At an output frame: the fluid's columns, the kind's, the body's.
+    pub fn at_frame(&mut self, sim: &Simulation, time: f64, row: &mut FrameRow) {
+        self.fluid.at_frame(sim, time, row);
+        match &mut self.kind {
+            KindMetrics::DamBreak(m) => m.at_frame(sim, time, row),
+            KindMetrics::Hydrostatic(m) => m.at_frame(sim, time, row),
+            KindMetrics::FallingBox(m) => m.at_frame(sim, time, row),
+            KindMetrics::Jellyfish(m) => m.at_frame(sim, time, row),
+            KindMetrics::None => {}
+        }
+        if let Some(b) = &mut self.body {
+            b.at_frame(sim, time, row);
+        }
+    }
+
+    /// After every step.
+    pub fn after_step(&mut self, sim: &Simulation, dt: f32) {
+        self.fluid.after_step(sim, dt);
+        match &mut self.kind {
+            KindMetrics::DamBreak(m) => m.after_step(sim, dt),
+            KindMetrics::Hydrostatic(m) => m.after_step(sim, dt),
+            KindMetrics::FallingBox(m) => m.after_step(sim, dt),
+            KindMetrics::Jellyfish(m) => m.after_step(sim, dt),
+            KindMetrics::None => {}
+        }
+        if let Some(b) = &mut self.body {
+            b.after_step(sim, dt);
+        }
+    }
+
+    /// The report at the end of the run.
+    pub fn report(&self, scene: &Scene, sim: &Simulation, table: &MetricsTable) -> SceneReport {
+        let kind = match &self.kind {
+            KindMetrics::DamBreak(m) => Some(KindReport::DamBreak(m.report(sim, table))),
+            KindMetrics::Hydrostatic(m) => Some(KindReport::Hydrostatic(m.report(sim, table))),
+            KindMetrics::FallingBox(m) => Some(KindReport::FallingBox(m.report(sim, table))),
+            KindMetrics::Jellyfish(m) => Some(KindReport::Jellyfish(m.report(sim, table))),
+            KindMetrics::None => None,
+        };
+        SceneReport {
+            description: scene.description.clone(),
+            fluid: self.fluid.report(sim, table),
+            body: self.body.as_ref().map(|b| b.report(sim, table)),
+            kind,
+        }
+    }
+}

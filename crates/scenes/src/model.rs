@@ -1,0 +1,299 @@
+//! The scene model: plain data (serde, `deny_unknown_fields`), every field a parameter that
+//! an override can change.
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use springsph_fluid::FluidParams;
+
+/// Which metrics a scene computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SceneKind {
+    /// Still water: bottom pressure, density error, settling.
+    Hydrostatic,
+    /// Collapsing water column: surge front against experiments.
+    DamBreak,
+    /// The paper's Fig. 2: fluid poured on a membrane with fixed edges; penetration.
+    Membrane,
+    /// The paper's Fig. 3: an elastic box falls into a tank; flotation (Archimedes).
+    FallingBox,
+    /// The paper's Figs. 4–5: a pulsing bell swims.
+    Jellyfish,
+    /// Reference scene for comparing speed with other SPH codes: a 27,000-particle block dropped
+    /// into a closed box at a fixed time step (fluid metrics only).
+    BoxDrop,
+}
+
+/// Layout of a body's particles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum BodyShape {
+    /// A horizontal sheet of `nx × nz` particles and `layers` layers from corner `min`.
+    Sheet {
+        /// Corner (m).
+        min: [f32; 3],
+        /// Particles along x.
+        nx: usize,
+        /// Particles along z.
+        nz: usize,
+        /// Layers along y.
+        layers: usize,
+    },
+    /// A solid rectangular lattice of `counts[0] × counts[1] × counts[2]` particles from
+    /// corner `min` (the particle centres; the body's volume reaches `l0/2` beyond them).
+    Box {
+        /// Corner particle (m).
+        min: [f32; 3],
+        /// Particles along x, y, z.
+        counts: [usize; 3],
+    },
+    /// A hemispherical shell (jellyfish bell) of radius `radius` around `centre`, dome up, the
+    /// rim at the centre's height.
+    Bell {
+        /// Centre of the sphere (m).
+        centre: [f32; 3],
+        /// Radius (m).
+        radius: f32,
+    },
+}
+
+/// Periodic contraction of a bell: each spring's rest length is
+/// `r0 (1 − contraction · w(t) · a²)`, with `a` the cosine between the spring and the
+/// circumferential direction at its midpoint (ring muscles shorten the bell's circumference,
+/// not its meridians) and `w(t)` a pulse of period `period`: it rises from 0 to 1 over the
+/// first `contract_fraction` of the period (smoothly, half a cosine) and relaxes back over the
+/// rest, so a quick stroke is followed by a slow recovery.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PulseSettings {
+    /// Pulse period (s).
+    pub period: f64,
+    /// Largest relative shortening of a circumferential spring (0–1).
+    pub contraction: f32,
+    /// Share of the period spent contracting (0–1, exclusive).
+    pub contract_fraction: f64,
+}
+
+/// Which body particles are fixed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FixedParticles {
+    /// None.
+    None,
+    /// A sheet's outer rim (all four edges, every layer).
+    SheetRim,
+    /// Every particle: the body is a fixed obstacle the fluid flows round.
+    All,
+}
+
+/// Which integrator the body uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BodyIntegrator {
+    /// Linearly implicit backward Euler (stable at the fluid's step).
+    Implicit,
+    /// Symplectic Euler with automatic sub-steps.
+    Explicit,
+}
+
+/// A mass-spring body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySettings {
+    /// Particle layout.
+    pub shape: BodyShape,
+    /// Particle spacing l0 (m); the paper uses half the fluid spacing.
+    pub spacing: f32,
+    /// Specific gravity s: particle mass s · 1000 kg/m³ · l0³.
+    pub specific_gravity: f32,
+    /// Spring stiffness k (N/m).
+    pub stiffness: f32,
+    /// Spring damping d (N·s/m).
+    pub damping: f32,
+    /// Spring connection radius h_spr as a multiple of l0.
+    pub connection_radius: f32,
+    /// Fixed particles.
+    pub fixed: FixedParticles,
+    /// Integrator.
+    pub integrator: BodyIntegrator,
+    /// Pulsing of a bell (jellyfish), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pulse: Option<PulseSettings>,
+}
+
+/// How body particles' SPH volumes are chosen (see `springsph_coupling::BodyVolumes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BodyVolumeModel {
+    /// Akinci et al. 2012: for thin bodies with fluid on one side (a membrane under a load).
+    Akinci,
+    /// `l0³` each: for solid bodies filled with particles, and for thin ones with fluid on
+    /// both sides (a submerged bell).
+    Lattice,
+}
+
+/// Coupling switches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingSettings {
+    /// SPH volumes of body particles.
+    pub body_volumes: BodyVolumeModel,
+    /// The paper's length-ratio density threshold (eqs. 8–10).
+    pub length_ratio_threshold: bool,
+    /// Lower clamp of L_dens.
+    pub min_length_ratio_density: f32,
+    /// Upper clamp of L_dens.
+    pub max_length_ratio_density: f32,
+}
+
+impl Default for CouplingSettings {
+    fn default() -> Self {
+        Self {
+            body_volumes: BodyVolumeModel::Akinci,
+            length_ratio_threshold: true,
+            min_length_ratio_density: 0.125,
+            max_length_ratio_density: 1.0,
+        }
+    }
+}
+
+/// Output cadence and content.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSettings {
+    /// Output frames (metrics rows and particle files) per simulated second.
+    pub fps: f64,
+    /// Write particle frames (`frames/*.vtu` + `frames.pvd`).
+    pub frames: bool,
+    /// Also write each frame as binary PLY (`frames/*.ply`, for Blender or Houdini).
+    #[serde(default)]
+    pub ply: bool,
+    /// PNG pictures of the run (`renders/*.png` and `contact_sheet.png`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render: Option<RenderSettings>,
+}
+
+/// A closed (or open-topped) box tank of wall particles around `[min, max]` (m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TankSettings {
+    /// Inner minimum corner (m).
+    pub min: [f32; 3],
+    /// Inner maximum corner (m).
+    pub max: [f32; 3],
+    /// Layers of wall particles.
+    pub wall_layers: u32,
+    /// No lid.
+    pub open_top: bool,
+    /// Multiplier (0–1) of `fluid.boundary_viscosity` on the floor (the −y face).
+    pub floor_friction: f32,
+    /// Multiplier (0–1) of `fluid.boundary_viscosity` on the other faces.
+    pub side_friction: f32,
+}
+
+impl TankSettings {
+    /// A closed tank from the origin to `max` (m), two wall layers, no-slip everywhere.
+    pub fn closed(max: [f32; 3]) -> Self {
+        Self {
+            min: [0.0; 3],
+            max,
+            wall_layers: 2,
+            open_top: false,
+            floor_friction: 1.0,
+            side_friction: 1.0,
+        }
+    }
+}
+
+/// A block of fluid particles filling `[min, max]` (m) at the fluid's spacing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockSettings {
+    /// Minimum corner (m).
+    pub min: [f32; 3],
+    /// Maximum corner (m).
+    pub max: [f32; 3],
+}
+
+/// A complete scene. Every field is a parameter that `--set` can change.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name, used for the default output folder.
+    pub name: String,
+    /// Which metrics apply.
+    pub kind: SceneKind,
+    /// One line saying what the scene shows.
+    pub description: String,
+    /// Simulated duration (s).
+    pub duration: f64,
+    /// Settling phase (s) at the start of the run during which velocities are damped.
+    pub settle_time: f64,
+    /// Velocity damping during the settling phase (1/s).
+    pub settle_damping: f32,
+    /// Output settings.
+    pub output: OutputSettings,
+    /// Fluid parameters.
+    pub fluid: FluidParams,
+    /// The tank.
+    pub tank: TankSettings,
+    /// The initial water.
+    pub water: BlockSettings,
+    /// A body, if the scene has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodySettings>,
+    /// Coupling switches (used when there is a body).
+    #[serde(default)]
+    pub coupling: CouplingSettings,
+}
+
+/// What colours the particles in pictures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ColorBy {
+    /// Fluid blue, bodies orange.
+    Kind,
+    /// Fluid by pressure (dark to light blue over [0, max]); bodies orange.
+    Pressure,
+    /// Bodies by stretch |r|/r0 over [1, 2] (orange to red); fluid blue.
+    Stretch,
+}
+
+/// Camera and picture settings of a scene (`output.render`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderSettings {
+    /// Pictures to render, spread evenly over the run's output frames (0: none).
+    pub pictures: u32,
+    /// Camera position (m).
+    pub eye: [f32; 3],
+    /// Point looked at (m).
+    pub target: [f32; 3],
+    /// Vertical field of view (degrees).
+    pub fov_deg: f32,
+    /// Picture width (pixels).
+    pub width: u32,
+    /// Picture height (pixels).
+    pub height: u32,
+    /// Colouring.
+    pub color_by: ColorBy,
+}
+
+impl RenderSettings {
+    /// A view from the front-right, above, of a tank `[min, max]`, no pictures yet.
+    pub fn looking_at(min: [f32; 3], max: [f32; 3]) -> Self {
+        let (lo, hi) = (Vec3::from_array(min), Vec3::from_array(max));
+        let centre = 0.5 * (lo + hi);
+        let size = (hi - lo).length();
+        let eye = centre + Vec3::new(0.9, 0.7, 1.6).normalize() * (1.6 * size);
+        Self {
+            pictures: 0,
+            eye: eye.to_array(),
+            target: centre.to_array(),
+            fov_deg: 35.0,
+            width: 480,
+            height: 360,
+            color_by: ColorBy::Kind,
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! A built scene: the coupled simulation with what the scene adds around it (the settling
+//! phase, the body's actuation) and the quantities its metrics and outputs need.
+
+use crate::actuation::Pulse;
+use glam::Vec3;
+use springsph_coupling::{CoupledSimulation, CoupledSnapshot, CouplingError};
+use springsph_fluid::FluidSolver;
+use springsph_softbody::{SoftBody, Springs};
+
+/// What the metrics need to know of a body's layout.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BodyLayout {
+    /// A solid lattice: which particles are interior (on no face).
+    Box {
+        /// Per particle: interior or not.
+        interior: Vec<bool>,
+    },
+    /// A bell about `centre` of radius `radius`.
+    Bell {
+        /// Centre of the bell's sphere at rest (m).
+        centre: Vec3,
+        /// Its radius (m).
+        radius: f32,
+    },
+    /// A sheet (membrane).
+    Sheet,
+}
+
+/// Scene quantities fixed when the scene is built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    /// Inner minimum corner of the tank (m).
+    pub tank_min: Vec3,
+    /// Inner maximum corner of the tank (m).
+    pub tank_max: Vec3,
+    /// Fluid particle spacing d (m).
+    pub fluid_spacing: f32,
+    /// SPH support radius h (m).
+    pub support_radius: f32,
+    /// Body particle spacing l0 (m); the fluid's spacing without a body.
+    pub body_spacing: f32,
+    /// Rest density of the fluid (kg/m³).
+    pub rest_density: f32,
+    /// Magnitude of gravity (m/s²).
+    pub gravity: f64,
+    /// Volume of one fluid particle at rest, m/ρ0 (m³).
+    pub fluid_particle_volume: f32,
+    /// Width of the initial water block along x (m): the dam-break column width L.
+    pub water_width: f32,
+    /// Height of the initial water block (m): the hydrostatic depth H.
+    pub water_height: f32,
+    /// End of the settling phase (s).
+    pub settle_time: f64,
+}
+
+/// A scene ready to step. Build it with [`crate::build`].
+#[derive(Debug)]
+pub struct Simulation {
+    pub(crate) coupled: CoupledSimulation,
+    pub(crate) layout: Option<BodyLayout>,
+    pub(crate) pulse: Option<Pulse>,
+    pub(crate) setup: Setup,
+    pub(crate) settling: bool,
+}
+
+/// What carries a [`Simulation`] from one step to the next, for checkpoints and for falling
+/// back after a failed step.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimulationSnapshot {
+    /// The coupled simulation's state.
+    pub coupled: CoupledSnapshot,
+    /// Whether the settling phase is still on.
+    pub settling: bool,
+}
+
+impl Simulation {
+    /// The fluid.
+    pub fn fluid(&self) -> &FluidSolver {
+        self.coupled.fluid()
+    }
+    /// The body, if the scene has one.
+    pub fn body(&self) -> Option<&SoftBody> {
+        self.coupled.body()
+    }
+    /// The coupled simulation.
+    pub fn coupled(&self) -> &CoupledSimulation {
+        &self.coupled
+    }
+    /// The body's layout, if the scene has a body.
+    pub fn layout(&self) -> Option<&BodyLayout> {
+        self.layout.as_ref()
+    }
+    /// The bell's pulse, if the body has one.
+    pub fn pulse(&self) -> Option<&Pulse> {
+        self.pulse.as_ref()
+    }
+    /// The scene's fixed quantities.
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.fluid().time()
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.fluid().steps()
+    }
+    /// True while the settling phase damps the fluid's velocities.
+    pub fn is_settling(&self) -> bool {
+        self.settling
+    }
+
+    /// One step of the scene: ends the settling phase when its time has come, sets the body's
+    /// actuation for this time (the bell rests through the settling phase and pulses from its
+    /// end), and steps fluid and body together. Returns the time step (s).
+    pub fn step(&mut self) -> Result<f32, CouplingError> {
+        let time = self.time();
+        if self.settling && time >= self.setup.settle_time {
+            self.settling = false;
+            self.coupled.fluid_mut().set_velocity_damping(0.0)?;
+        }
+        if let (Some(pulse), Some(body)) = (self.pulse.as_ref(), self.coupled.body_mut()) {
+            pulse.apply(
+                (time - self.setup.settle_time).max(0.0),
+                body.springs_mut().rest_lengths_mut(),
+            );
+        }
+        self.coupled.step()
+    }
+
+    /// Largest `|r|/r0` over each body particle's springs (1 without springs; empty without a
+    /// body).
+    pub fn body_stretch(&self) -> Vec<f32> {
+        self.body()
+            .map(|b| particle_stretch(b.springs(), b.state().positions()))
+            .unwrap_or_default()
+    }
+
+    /// Copies the state that carries over between steps into `snapshot`, reusing its buffers.
+    pub fn snapshot_into(&self, snapshot: &mut SimulationSnapshot) {
+        self.coupled.snapshot_into(&mut snapshot.coupled);
+        snapshot.settling = self.settling;
+    }
+
+    /// A new [`SimulationSnapshot`].
+    pub fn snapshot(&self) -> SimulationSnapshot {
+        SimulationSnapshot {
+            coupled: self.coupled.snapshot(),
+            settling: self.settling,
+        }
+    }
+
+    /// Puts a snapshot of a simulation built from the same scene back.
+    pub fn restore(&mut self, snapshot: &SimulationSnapshot) -> Result<(), CouplingError> {
+        self.coupled.restore(&snapshot.coupled)?;
+        self.settling = snapshot.settling;
+        Ok(())
+    }
+}
+
+/// Largest `|r|/r0` over each particle's springs (1 without springs).
+fn particle_stretch(springs: &Springs, positions: &[Vec3]) -> Vec<f32> {
+    (0..springs.particle_count())
+        .map(|i| {
+            springs
+                .partners(i)
+                .iter()
+                .zip(springs.spring_indices(i))
+                .filter(|(_, &s)| springs.rest_lengths()[s as usize] > 0.0)
+                .map(|(&q, &s)| {
+                    (positions[i] - positions[q as usize]).length()
+                        / springs.rest_lengths()[s as usize]
+                })
+                .fold(1.0, f32::max)
+        })
+        .collect()
+}
