@@ -19,6 +19,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod labels;
 pub mod plots;
 pub mod render;
 mod side_by_side;

@@ -42,12 +42,15 @@ pub fn body_color(settings: &RenderSettings, stretch: f32) -> [f32; 3] {
 /// Renders the particle sets into a picture: perspective projection, nearest disc wins,
 /// shaded as spheres lit from the camera.
 pub fn render(settings: &RenderSettings, sets: &[Splats<'_>]) -> RgbImage {
+    let camera = Camera::new(settings);
     let (w, h) = (settings.width as usize, settings.height as usize);
-    let eye = Vec3::from_array(settings.eye);
-    let forward = (Vec3::from_array(settings.target) - eye).normalize();
-    let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
-    let up = right.cross(forward);
-    let focal = 0.5 * h as f32 / (0.5 * settings.fov_deg.to_radians()).tan();
+    let (eye, forward, right, up, focal) = (
+        camera.eye,
+        camera.forward,
+        camera.right,
+        camera.up,
+        camera.focal,
+    );
     let mut depth = vec![f32::INFINITY; w * h];
     let mut pixels = vec![[0.96f32, 0.96, 0.94]; w * h];
     for set in sets {
@@ -100,7 +103,8 @@ pub fn render(settings: &RenderSettings, sets: &[Splats<'_>]) -> RgbImage {
 }
 
 /// A picture of the fluid (coloured by pressure up to its 98th percentile, so that single
-/// particles' spikes do not wash out the scale) and the body (by stretch) of `sim` now.
+/// particles' spikes do not wash out the scale) and the body (by stretch) of `sim` now, with the
+/// tank's inner faces outlined.
 pub fn picture(settings: &RenderSettings, sim: &Simulation) -> RgbImage {
     let state = sim.fluid().state();
     let pressures = state.pressures();
@@ -126,7 +130,100 @@ pub fn picture(settings: &RenderSettings, sim: &Simulation) -> RgbImage {
             color: &body_color,
         });
     }
-    render(settings, &sets)
+    let mut image = render(settings, &sets);
+    draw_box(
+        &mut image,
+        settings,
+        setup.tank_min,
+        setup.tank_max,
+        Rgb([70, 70, 70]),
+    );
+    image
+}
+
+/// The perspective camera of a scene's pictures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    eye: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    /// Focal length (pixels).
+    focal: f32,
+    width: f32,
+    height: f32,
+}
+
+impl Camera {
+    /// The camera of `settings`: at `eye`, looking at `target`, `y` up.
+    pub fn new(settings: &RenderSettings) -> Self {
+        let eye = Vec3::from_array(settings.eye);
+        let forward = (Vec3::from_array(settings.target) - eye).normalize();
+        let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+        let up = right.cross(forward);
+        let height = settings.height as f32;
+        Self {
+            eye,
+            forward,
+            right,
+            up,
+            focal: 0.5 * height / (0.5 * settings.fov_deg.to_radians()).tan(),
+            width: settings.width as f32,
+            height,
+        }
+    }
+
+    /// Where `p` lands on the picture (pixels from the top left) and its depth along the view
+    /// (m), or `None` behind the camera.
+    pub fn project(&self, p: Vec3) -> Option<(f32, f32, f32)> {
+        let rel = p - self.eye;
+        let z = rel.dot(self.forward);
+        (z > 1e-6).then(|| {
+            (
+                0.5 * self.width + self.focal * rel.dot(self.right) / z,
+                0.5 * self.height - self.focal * rel.dot(self.up) / z,
+                z,
+            )
+        })
+    }
+}
+
+/// Draws the twelve edges of the box `[min, max]` (m) onto `image` in `color`, over whatever
+/// is drawn there (so an obstacle or a tank's wall shows through the water).
+pub fn draw_box(
+    image: &mut RgbImage,
+    settings: &RenderSettings,
+    min: Vec3,
+    max: Vec3,
+    color: Rgb<u8>,
+) {
+    let camera = Camera::new(settings);
+    let corner = |k: usize| {
+        Vec3::new(
+            if k & 1 == 0 { min.x } else { max.x },
+            if k & 2 == 0 { min.y } else { max.y },
+            if k & 4 == 0 { min.z } else { max.z },
+        )
+    };
+    let (w, h) = image.dimensions();
+    for a in 0..8usize {
+        for bit in [1usize, 2, 4] {
+            let b = a | bit;
+            if b == a {
+                continue;
+            }
+            // Sampled along the edge, so that an edge reaching behind the camera is clipped.
+            const SAMPLES: usize = 400;
+            for s in 0..=SAMPLES {
+                let p = corner(a).lerp(corner(b), s as f32 / SAMPLES as f32);
+                if let Some((x, y, _)) = camera.project(p) {
+                    if x >= 0.0 && y >= 0.0 && x < w as f32 && y < h as f32 {
+                        image.put_pixel(x as u32, y as u32, color);
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// Saves a picture as PNG.

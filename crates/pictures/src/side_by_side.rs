@@ -1,8 +1,7 @@
 //! Several runs' pictures side by side (`springsph compare`).
 
-use crate::plots::ensure_font;
+use crate::labels::{draw_labels, vertical_line, Label};
 use image::{Rgb, RgbImage};
-use plotters::prelude::*;
 use springsph_io::OutputError;
 use std::path::{Path, PathBuf};
 
@@ -61,7 +60,7 @@ pub fn side_by_side(runs: &[(String, PathBuf)], fps: f64) -> Result<Option<RgbIm
             image::imageops::replace(&mut sheet, picture, i64::from(x), i64::from(y));
         }
     }
-    let mut labels: Vec<(String, (i32, i32), u32)> = runs
+    let mut labels: Vec<Label> = runs
         .iter()
         .enumerate()
         .map(|(c, (label, _))| (label.clone(), (c as i32 * w as i32 + 10, 10), 20))
@@ -70,25 +69,10 @@ pub fn side_by_side(runs: &[(String, PathBuf)], fps: f64) -> Result<Option<RgbIm
         let y = (HEADER + r as u32 * h) as i32 + 8;
         labels.push((format!("t = {:.2} s", *frame as f64 / fps), (10, y), 16));
     }
-    ensure_font()?;
-    let mut raw = sheet.into_raw();
-    {
-        let root = BitMapBackend::with_buffer(&mut raw, (width, height)).into_drawing_area();
-        for (text, at, size) in &labels {
-            root.draw(&Text::new(text.as_str(), *at, ("sans-serif", *size)))
-                .map_err(|e| OutputError::io("compare.png", e))?;
-        }
-        // Thin separators between the columns.
-        for c in 1..runs.len() as i32 {
-            let x = c * w as i32;
-            root.draw(&PathElement::new(
-                vec![(x, 0), (x, height as i32)],
-                BLACK.stroke_width(2),
-            ))
-            .map_err(|e| OutputError::io("compare.png", e))?;
-        }
-        root.present()
-            .map_err(|e| OutputError::io("compare.png", e))?;
+    let mut sheet = draw_labels(sheet, &labels)?;
+    // Thin separators between the columns.
+    for c in 1..runs.len() as u32 {
+        vertical_line(&mut sheet, c * w, 2);
     }
-    Ok(RgbImage::from_raw(width, height, raw))
+    Ok(Some(sheet))
 }

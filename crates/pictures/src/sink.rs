@@ -1,8 +1,9 @@
 //! The run sink that draws a run: a picture at chosen output frames, a contact sheet of them
-//! and plots of the metrics at the end.
+//! (each labelled with its time) and plots of the metrics at the end.
 
+use crate::labels::labelled_contact_sheet;
 use crate::plots::plot_runs;
-use crate::render::{contact_sheet, picture, save};
+use crate::render::{picture, save};
 use image::RgbImage;
 use springsph_io::{remove_partials, OutputError, OutputFolder};
 use springsph_scenes::{Frame, RenderSettings, RunSink, RunView, SinkError, Summary};
@@ -13,7 +14,8 @@ use springsph_scenes::{Frame, RenderSettings, RunSink, RunView, SinkError, Summa
 #[derive(Debug)]
 pub struct PictureSink {
     folder: OutputFolder,
-    pictures: Vec<RgbImage>,
+    /// The pictures drawn so far, with their times.
+    pictures: Vec<(f64, RgbImage)>,
     renders_ready: bool,
 }
 
@@ -47,6 +49,7 @@ impl RunSink for PictureSink {
         if run.resumed {
             // The pictures the run drew before its checkpoint, for the contact sheet.
             let stride = stride(run, settings);
+            let times = run.record.metrics.column("time_s").unwrap_or_default();
             for index in (0..run.record.frame_index).step_by(stride as usize) {
                 if self.pictures.len() >= settings.pictures as usize {
                     break;
@@ -55,7 +58,8 @@ impl RunSink for PictureSink {
                 let picture = image::open(&path)
                     .map_err(|e| OutputError::io(&path, e))?
                     .to_rgb8();
-                self.pictures.push(picture);
+                let time = times.get(index as usize).copied().unwrap_or(f64::NAN);
+                self.pictures.push((time, picture));
             }
         }
         Ok(())
@@ -80,12 +84,12 @@ impl RunSink for PictureSink {
             &image,
             &self.folder.root().join(OutputFolder::render(frame.index)),
         )?;
-        self.pictures.push(image);
+        self.pictures.push((frame.time, image));
         Ok(())
     }
 
     fn finish(&mut self, run: &RunView<'_>, _summary: &Summary) -> Result<(), SinkError> {
-        if let Some(sheet) = contact_sheet(&self.pictures, 3) {
+        if let Some(sheet) = labelled_contact_sheet(&self.pictures, 3)? {
             save(&sheet, &self.folder.contact_sheet())?;
         }
         plot_runs(
