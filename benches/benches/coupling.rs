@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
-use springsph_coupling::{CoupledSimulation, CouplingParams};
+use springsph_coupling::{CoupledBody, CoupledSimulation, CouplingParams};
 use springsph_fluid::{sampling, Boundary, FluidParams, FluidSolver, FluidState, TimeStepPolicy};
 use springsph_softbody::{shapes, BodyParams, BodyState, Integrator, SoftBody, Springs};
 use std::time::Duration;
@@ -45,12 +45,17 @@ fn fluid_only(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("fluid-solver-step", n), |b| {
         b.iter(|| direct.step().unwrap())
     });
-    let mut coupled = CoupledSimulation::new(tank(), None, CouplingParams::default()).unwrap();
+    let mut coupled =
+        CoupledSimulation::new(tank(), Vec::new(), CouplingParams::default()).unwrap();
     group.bench_function(BenchmarkId::new("coupled-step-fluid-only", n), |b| {
         b.iter(|| coupled.step().unwrap())
     });
-    let mut with_body =
-        CoupledSimulation::new(tank(), Some(membrane()), CouplingParams::default()).unwrap();
+    let mut with_body = CoupledSimulation::new(
+        tank(),
+        vec![CoupledBody::akinci(membrane())],
+        CouplingParams::default(),
+    )
+    .unwrap();
     group.bench_function(BenchmarkId::new("coupled-step-with-membrane-900", n), |b| {
         b.iter(|| with_body.step().unwrap())
     });

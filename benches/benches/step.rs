@@ -20,7 +20,7 @@ fn scene(n: usize) -> Simulation {
     scene.tank.max = [size[0], 2.0 * size[1], size[2]];
     scene.water.min = [0.0; 3];
     scene.water.max = size;
-    let body = scene.body.as_mut().unwrap();
+    let body = &mut scene.bodies[0];
     let l0 = body.spacing;
     body.shape = BodyShape::Sheet {
         min: [

@@ -105,8 +105,6 @@ pub enum BodyVolumes {
 /// Coupling parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CouplingParams {
-    /// How body particles' SPH volumes are chosen (default Akinci).
-    pub body_volumes: BodyVolumes,
     /// Use the length-ratio density threshold (paper eqs. 8–10); `false` is the method without it.
     pub length_ratio_threshold: bool,
     /// Lower clamp of `L_dens` (default 1/8).
@@ -125,7 +123,6 @@ pub struct CouplingParams {
 impl Default for CouplingParams {
     fn default() -> Self {
         Self {
-            body_volumes: BodyVolumes::Akinci,
             length_ratio_threshold: true,
             min_length_ratio_density: 0.125,
             max_length_ratio_density: 1.0,
@@ -151,9 +148,6 @@ impl CouplingParams {
         positive("min_length_ratio_density", self.min_length_ratio_density)?;
         positive("max_length_ratio_density", self.max_length_ratio_density)?;
         positive("body_rest_density", self.body_rest_density)?;
-        if let BodyVolumes::Lattice { spacing } = self.body_volumes {
-            positive("body_volumes.spacing", spacing)?;
-        }
         if self.min_length_ratio_density > self.max_length_ratio_density {
             return Err(CouplingError::InvalidParameter {
                 name: "min_length_ratio_density",
@@ -200,64 +194,120 @@ pub fn body_volumes(positions: &[Vec3], support_radius: f32) -> Result<Vec<f32>,
     Ok(springsph_fluid::akinci_volumes(positions, support_radius)?)
 }
 
+/// A body of a coupled simulation: its mass-spring network and how its particles' SPH volumes
+/// are chosen.
+#[derive(Debug)]
+pub struct CoupledBody {
+    /// The body.
+    pub body: SoftBody,
+    /// Its particles' SPH volumes.
+    pub volumes: BodyVolumes,
+}
+
+impl CoupledBody {
+    /// `body` with Akinci volumes (a thin body with fluid on one side).
+    pub fn akinci(body: SoftBody) -> Self {
+        Self {
+            body,
+            volumes: BodyVolumes::Akinci,
+        }
+    }
+}
+
 /// What carries a [`CoupledSimulation`] from one step to the next, for checkpoints.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct CoupledSnapshot {
     /// The fluid's part.
     pub fluid: FluidSnapshot,
-    /// The body's part, if it has a body.
-    pub body: Option<BodySnapshot>,
+    /// Each body's part, in the simulation's order.
+    pub bodies: Vec<BodySnapshot>,
     /// Simulated time (s).
     pub time: f64,
     /// Steps taken.
     pub steps: u64,
 }
 
-/// A fluid and a body stepped together (the body may be absent).
+/// A fluid and any number of bodies stepped together. To the fluid the bodies are one set of
+/// partner particles, body after body ([`CoupledSimulation::body_range`]); their springs
+/// together are that set's pair filter.
 #[derive(Debug)]
 pub struct CoupledSimulation {
     fluid: FluidSolver,
-    body: Option<SoftBody>,
+    bodies: Vec<SoftBody>,
+    /// Where each body's particles start among the partners, and the total at the end.
+    starts: Vec<usize>,
     params: CouplingParams,
     length_ratio_density: Vec<f32>,
     rest_densities: Vec<f32>,
     volumes: Vec<f32>,
+    /// The partners' positions and velocities this step (all bodies').
+    positions: Vec<Vec3>,
+    velocities: Vec<Vec3>,
+    /// All bodies' spring adjacency in partner indices (CSR).
+    adjacency_offsets: Vec<usize>,
+    adjacency: Vec<u32>,
     time: f64,
     steps: u64,
 }
 
 impl CoupledSimulation {
-    /// Couples `fluid` and `body`; with both present, the fluid's search gets the body set
-    /// with the spring adjacency as its pair filter.
+    /// Couples `fluid` and `bodies`; with bodies, the fluid's search gets their particles as
+    /// one partner set with all their springs as its pair filter.
     pub fn new(
         mut fluid: FluidSolver,
-        body: Option<SoftBody>,
+        bodies: Vec<CoupledBody>,
         params: CouplingParams,
     ) -> Result<Self, CouplingError> {
         params.validate()?;
-        let mut volumes = Vec::new();
-        if let Some(body) = body.as_ref() {
-            volumes = match params.body_volumes {
-                BodyVolumes::Akinci => {
-                    body_volumes(body.state().positions(), fluid.params().support_radius)?
-                }
+        let mut starts = vec![0usize];
+        let (mut volumes, mut adjacency_offsets, mut adjacency) = (Vec::new(), vec![0], Vec::new());
+        for CoupledBody {
+            body,
+            volumes: model,
+        } in &bodies
+        {
+            let start = *starts.last().unwrap_or(&0);
+            let n = body.state().len();
+            match *model {
+                BodyVolumes::Akinci => volumes.extend(body_volumes(
+                    body.state().positions(),
+                    fluid.params().support_radius,
+                )?),
                 BodyVolumes::Lattice { spacing } => {
-                    vec![spacing * spacing * spacing; body.state().len()]
+                    if !(spacing.is_finite() && spacing > 0.0) {
+                        return Err(CouplingError::InvalidParameter {
+                            name: "body_volumes.spacing",
+                            value: f64::from(spacing),
+                            rule: "must be finite and > 0",
+                        });
+                    }
+                    volumes.extend(std::iter::repeat_n(spacing * spacing * spacing, n));
                 }
-            };
+            }
             let springs = body.springs();
-            let filter = PairFilter::from_csr(springs.adjacency_offsets(), springs.adjacency())?;
+            let base = adjacency.len();
+            adjacency_offsets.extend(springs.adjacency_offsets()[1..].iter().map(|o| o + base));
+            adjacency.extend(springs.adjacency().iter().map(|&q| q + start as u32));
+            starts.push(start + n);
+        }
+        let n = *starts.last().unwrap_or(&0);
+        if n > 0 {
+            let filter = PairFilter::from_csr(&adjacency_offsets, &adjacency)?;
             fluid.enable_partners(Some(filter))?;
         }
-        let n = body.as_ref().map_or(0, |b| b.state().len());
         Ok(Self {
             fluid,
-            body,
+            bodies: bodies.into_iter().map(|b| b.body).collect(),
+            starts,
             params,
             length_ratio_density: vec![1.0; n],
             rest_densities: vec![params.body_rest_density; n],
             volumes,
+            positions: Vec::with_capacity(n),
+            velocities: Vec::with_capacity(n),
+            adjacency_offsets,
+            adjacency,
             time: 0.0,
             steps: 0,
         })
@@ -271,27 +321,36 @@ impl CoupledSimulation {
     pub fn fluid_mut(&mut self) -> &mut FluidSolver {
         &mut self.fluid
     }
-    /// The body, if any.
-    pub fn body(&self) -> Option<&SoftBody> {
-        self.body.as_ref()
+    /// The bodies.
+    pub fn bodies(&self) -> &[SoftBody] {
+        &self.bodies
     }
-    /// The body, for actuation (rest lengths) or edits.
-    pub fn body_mut(&mut self) -> Option<&mut SoftBody> {
-        self.body.as_mut()
+    /// The bodies, for actuation (rest lengths) or edits.
+    pub fn bodies_mut(&mut self) -> &mut [SoftBody] {
+        &mut self.bodies
+    }
+    /// The partner indices of body `k`'s particles: its slice of
+    /// [`length_ratio_densities`](Self::length_ratio_densities), the body volumes and rest
+    /// densities, and the fluid's partner arrays. Empty for a `k` past the last body.
+    pub fn body_range(&self, k: usize) -> std::ops::Range<usize> {
+        match (self.starts.get(k), self.starts.get(k + 1)) {
+            (Some(&a), Some(&b)) => a..b,
+            _ => 0..0,
+        }
     }
     /// The parameters.
     pub fn params(&self) -> &CouplingParams {
         &self.params
     }
-    /// `L_dens` of each body particle from the last step (1 when the threshold is off).
+    /// `L_dens` of every body particle from the last step (1 when the threshold is off).
     pub fn length_ratio_densities(&self) -> &[f32] {
         &self.length_ratio_density
     }
-    /// Rest density (density threshold) of each body particle from the last step (kg/m³).
+    /// Rest density (density threshold) of every body particle from the last step (kg/m³).
     pub fn body_rest_densities(&self) -> &[f32] {
         &self.rest_densities
     }
-    /// SPH volumes of the body particles (see [`body_volumes`]).
+    /// SPH volumes of every body particle (see [`BodyVolumes`]).
     pub fn body_volumes(&self) -> &[f32] {
         &self.volumes
     }
@@ -308,10 +367,11 @@ impl CoupledSimulation {
     /// (cheap enough to take every step, for a last good state to fall back on).
     pub fn snapshot_into(&self, snapshot: &mut CoupledSnapshot) {
         self.fluid.snapshot_into(&mut snapshot.fluid);
-        match (&self.body, &mut snapshot.body) {
-            (Some(b), Some(s)) => b.snapshot_into(s),
-            (Some(b), slot) => *slot = Some(b.snapshot()),
-            (None, slot) => *slot = None,
+        snapshot
+            .bodies
+            .resize_with(self.bodies.len(), BodySnapshot::default);
+        for (body, slot) in self.bodies.iter().zip(&mut snapshot.bodies) {
+            body.snapshot_into(slot);
         }
         snapshot.time = self.time;
         snapshot.steps = self.steps;
@@ -321,7 +381,7 @@ impl CoupledSimulation {
     pub fn snapshot(&self) -> CoupledSnapshot {
         CoupledSnapshot {
             fluid: self.fluid.snapshot(),
-            body: self.body.as_ref().map(SoftBody::snapshot),
+            bodies: self.bodies.iter().map(SoftBody::snapshot).collect(),
             time: self.time,
             steps: self.steps,
         }
@@ -332,60 +392,75 @@ impl CoupledSimulation {
     /// coupling's per-step arrays (length-ratio densities, body rest densities) are
     /// recomputed by the next step.
     pub fn restore(&mut self, snapshot: &CoupledSnapshot) -> Result<(), CouplingError> {
-        let mismatch = |name| CouplingError::InvalidParameter {
-            name,
-            value: 0.0,
-            rule: "the snapshot is of a simulation with different parts",
-        };
+        if snapshot.bodies.len() != self.bodies.len() {
+            return Err(CouplingError::InvalidParameter {
+                name: "bodies",
+                value: snapshot.bodies.len() as f64,
+                rule: "the snapshot is of a simulation with a different number of bodies",
+            });
+        }
         self.fluid.restore(&snapshot.fluid)?;
-        match (self.body.as_mut(), snapshot.body.as_ref()) {
-            (Some(b), Some(s)) => b.restore(s)?,
-            (None, None) => {}
-            _ => return Err(mismatch("body")),
+        for (body, s) in self.bodies.iter_mut().zip(&snapshot.bodies) {
+            body.restore(s)?;
         }
         self.time = snapshot.time;
         self.steps = snapshot.steps;
         Ok(())
     }
 
+    /// Eqs. 8–10 for every body: `L_dens = L_len³` clamped, and the rest densities it gives.
+    fn update_thresholds(&mut self) {
+        if !self.params.length_ratio_threshold {
+            return;
+        }
+        let (lo, hi) = (
+            self.params.min_length_ratio_density,
+            self.params.max_length_ratio_density,
+        );
+        for (k, body) in self.bodies.iter().enumerate() {
+            let range = self.starts[k]..self.starts[k + 1];
+            let ratios = length_ratios(body.springs(), body.state().positions());
+            for ((l_dens, rest), l) in self.length_ratio_density[range.clone()]
+                .iter_mut()
+                .zip(&mut self.rest_densities[range])
+                .zip(ratios)
+            {
+                *l_dens = (l * l * l).clamp(lo, hi);
+                *rest = *l_dens * self.params.body_rest_density;
+            }
+        }
+    }
+
     /// One coupled step; returns the time step taken (s).
     pub fn step(&mut self) -> Result<f32, CouplingError> {
-        let fluid = &mut self.fluid;
-        let dt = match self.body.as_mut() {
-            None => fluid.step()?.dt,
-            Some(body) => {
-                if self.params.length_ratio_threshold {
-                    let ratios = length_ratios(body.springs(), body.state().positions());
-                    let (lo, hi) = (
-                        self.params.min_length_ratio_density,
-                        self.params.max_length_ratio_density,
-                    );
-                    for ((l_dens, rest), l) in self
-                        .length_ratio_density
-                        .iter_mut()
-                        .zip(self.rest_densities.iter_mut())
-                        .zip(ratios)
-                    {
-                        *l_dens = (l * l * l).clamp(lo, hi);
-                        *rest = *l_dens * self.params.body_rest_density;
-                    }
-                }
-                let state = body.state();
-                let springs = body.springs();
-                let report: StepReport = fluid.step_with_partners(PartnerParticles {
-                    positions: state.positions(),
-                    velocities: state.velocities(),
-                    volumes: &self.volumes,
-                    rest_densities: &self.rest_densities,
-                    bonded: Some((springs.adjacency_offsets(), springs.adjacency())),
-                    self_interaction: self.params.body_self_pressure,
-                })?;
+        let dt = if self.bodies.is_empty() {
+            self.fluid.step()?.dt
+        } else {
+            self.update_thresholds();
+            self.positions.clear();
+            self.velocities.clear();
+            for body in &self.bodies {
+                self.positions.extend_from_slice(body.state().positions());
+                self.velocities.extend_from_slice(body.state().velocities());
+            }
+            let report: StepReport = self.fluid.step_with_partners(PartnerParticles {
+                positions: &self.positions,
+                velocities: &self.velocities,
+                volumes: &self.volumes,
+                rest_densities: &self.rest_densities,
+                bonded: Some((&self.adjacency_offsets, &self.adjacency)),
+                self_interaction: self.params.body_self_pressure,
+            })?;
+            let forces = self.fluid.partner_forces();
+            for (k, body) in self.bodies.iter_mut().enumerate() {
                 body.state_mut()
                     .external_forces_mut()
-                    .copy_from_slice(fluid.partner_forces());
-                body.step(report.dt)?;
-                report.dt
+                    .copy_from_slice(&forces[self.starts[k]..self.starts[k + 1]]);
             }
+            for body in &mut self.bodies {
+                body.step(report.dt)?;
+            }
+            report.dt
         };
         self.time += f64::from(dt);
         self.steps += 1;

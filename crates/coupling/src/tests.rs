@@ -50,7 +50,9 @@ proptest! {
     }
 }
 
-fn coupled(seed: u64, speed: f32, integrator: Integrator) -> CoupledSimulation {
+/// A jittered blob of fluid with `sheets` body sheets round it (one under it, a second over
+/// it), no gravity, random fluid velocities.
+fn coupled(seed: u64, speed: f32, integrator: Integrator, sheets: usize) -> CoupledSimulation {
     let d = 0.01;
     let mut fparams = FluidParams::water(d);
     fparams.gravity = [0.0; 3];
@@ -69,34 +71,34 @@ fn coupled(seed: u64, speed: f32, integrator: Integrator) -> CoupledSimulation {
         *v = Vec3::new(rand(), rand(), rand()) * speed;
     }
     let fluid = FluidSolver::new(fparams, fluid_state, Boundary::empty()).unwrap();
-    // A body sheet just under the blob, half the fluid spacing.
+    // Body sheets at half the fluid spacing: just under the blob, and just over it.
     let l0 = d / 2.0;
-    let sheet = shapes::sheet(Vec3::new(0.0, -0.006, 0.0), 7, 7, 1, l0).unwrap();
-    let body_state = BodyState::new(sheet, shapes::particle_mass(1.1, l0).unwrap()).unwrap();
-    let springs = Springs::by_radius(body_state.positions(), 2.1 * l0, 30.0, 10.0).unwrap();
-    let body = SoftBody::new(
-        body_state,
-        springs,
-        BodyParams {
-            gravity: [0.0; 3],
-            integrator,
-        },
-    )
-    .unwrap();
-    CoupledSimulation::new(fluid, Some(body), CouplingParams::default()).unwrap()
+    let bodies = [-0.006f32, 0.036]
+        .iter()
+        .take(sheets)
+        .map(|&y| {
+            let sheet = shapes::sheet(Vec3::new(0.0, y, 0.0), 7, 7, 1, l0).unwrap();
+            let state = BodyState::new(sheet, shapes::particle_mass(1.1, l0).unwrap()).unwrap();
+            let springs = Springs::by_radius(state.positions(), 2.1 * l0, 30.0, 10.0).unwrap();
+            let params = BodyParams {
+                gravity: [0.0; 3],
+                integrator,
+            };
+            CoupledBody::akinci(SoftBody::new(state, springs, params).unwrap())
+        })
+        .collect();
+    CoupledSimulation::new(fluid, bodies, CouplingParams::default()).unwrap()
 }
 
 fn total_momentum(sim: &CoupledSimulation) -> (DVec3, f64) {
     let f = sim.fluid().state();
-    let b = sim.body().unwrap().state();
+    let bodies = sim
+        .bodies()
+        .iter()
+        .flat_map(|b| b.state().velocities().iter().zip(b.state().masses()));
     let mut p = DVec3::ZERO;
     let mut scale = 0.0;
-    for (v, &m) in f
-        .velocities()
-        .iter()
-        .zip(f.masses())
-        .chain(b.velocities().iter().zip(b.masses()))
-    {
+    for (v, &m) in f.velocities().iter().zip(f.masses()).chain(bodies) {
         p += v.as_dvec3() * f64::from(m);
         scale += f64::from(m) * f64::from(v.length());
     }
@@ -107,21 +109,26 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(8))]
 
     #[test]
-    fn coupled_momentum_is_conserved(seed in any::<u64>(), speed in 0.05f32..0.5, implicit in any::<bool>()) {
+    fn coupled_momentum_is_conserved(
+        seed in any::<u64>(), speed in 0.05f32..0.5, implicit in any::<bool>(), sheets in 1usize..=2,
+    ) {
         let integrator = if implicit {
             Integrator::ImplicitEuler
         } else {
             Integrator::SymplecticEuler { max_substeps: 100_000 }
         };
-        let mut sim = coupled(seed, speed, integrator);
+        let mut sim = coupled(seed, speed, integrator, sheets);
         let (p0, mut scale) = total_momentum(&sim);
         for _ in 0..100 {
             sim.step().unwrap();
             scale = scale.max(total_momentum(&sim).1);
         }
         // The fluid and the body really interacted.
-        prop_assert!(sim.fluid().partner_forces().iter().any(|f| f.length() > 0.0)
-            || sim.body().unwrap().state().velocities().iter().any(|v| v.length() > 0.0));
+        for k in 0..sheets {
+            let range = sim.body_range(k);
+            prop_assert!(sim.fluid().partner_forces()[range].iter().any(|f| f.length() > 0.0)
+                || sim.bodies()[k].state().velocities().iter().any(|v| v.length() > 0.0));
+        }
         let drift = (total_momentum(&sim).0 - p0).length() / scale;
         prop_assert!(drift <= 1e-5, "coupled momentum drift {drift}");
     }
@@ -135,14 +142,15 @@ fn a_fluid_alone_steps_and_bad_clamps_are_refused() {
         let state = FluidState::new(vec![Vec3::ZERO, Vec3::X * 0.01], mass, 1000.0).unwrap();
         FluidSolver::new(params.clone(), state, Boundary::empty()).unwrap()
     };
-    let mut sim = CoupledSimulation::new(fluid(), None, CouplingParams::default()).unwrap();
+    let mut sim = CoupledSimulation::new(fluid(), Vec::new(), CouplingParams::default()).unwrap();
     assert!(sim.step().unwrap() > 0.0);
-    assert!(sim.body().is_none());
+    assert!(sim.bodies().is_empty());
+    assert_eq!(sim.body_range(0), 0..0);
     let bad = CouplingParams {
         min_length_ratio_density: 2.0,
         ..CouplingParams::default()
     };
-    assert!(CoupledSimulation::new(fluid(), None, bad).is_err());
+    assert!(CoupledSimulation::new(fluid(), Vec::new(), bad).is_err());
 }
 
 #[test]
@@ -151,7 +159,7 @@ fn a_restored_snapshot_replays_the_same_steps_bit_for_bit() {
         Integrator::ImplicitEuler,
         Integrator::SymplecticEuler { max_substeps: 1000 },
     ] {
-        let mut sim = coupled(7, 0.3, integrator);
+        let mut sim = coupled(7, 0.3, integrator, 1);
         for _ in 0..5 {
             sim.step().unwrap();
         }
@@ -162,13 +170,13 @@ fn a_restored_snapshot_replays_the_same_steps_bit_for_bit() {
             }
             (
                 sim.fluid().state().positions().to_vec(),
-                sim.body().unwrap().state().velocities().to_vec(),
+                sim.bodies()[0].state().velocities().to_vec(),
                 sim.time(),
             )
         };
         let first = run(&mut sim);
         // Restore into a fresh simulation built the same way.
-        let mut fresh = coupled(7, 0.3, integrator);
+        let mut fresh = coupled(7, 0.3, integrator, 1);
         fresh.restore(&snapshot).unwrap();
         assert_eq!(run(&mut fresh), first);
         // And into the same one, after it ran on.
@@ -179,11 +187,11 @@ fn a_restored_snapshot_replays_the_same_steps_bit_for_bit() {
 
 #[test]
 fn a_snapshot_of_another_simulation_is_refused() {
-    let mut sim = coupled(1, 0.1, Integrator::ImplicitEuler);
+    let mut sim = coupled(1, 0.1, Integrator::ImplicitEuler, 1);
     let mut snapshot = sim.snapshot();
     snapshot.fluid.positions.pop();
     assert!(sim.restore(&snapshot).is_err());
     let mut snapshot = sim.snapshot();
-    snapshot.body = None;
+    snapshot.bodies.clear();
     assert!(sim.restore(&snapshot).is_err());
 }

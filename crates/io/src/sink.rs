@@ -37,7 +37,7 @@ impl FolderSink {
             .map(|(k, t)| (*t, OutputFolder::fluid_frame(k)))
             .collect();
         write_pvd(&self.folder.fluid_series(), &fluid)?;
-        if run.sim.body().is_some() && !times.is_empty() {
+        if !run.sim.bodies().is_empty() && !times.is_empty() {
             let body: Vec<(f64, PathBuf)> = (0u64..)
                 .zip(&times)
                 .map(|(k, t)| (*t, OutputFolder::body_frame(k)))
@@ -73,29 +73,41 @@ pub fn write_fluid_frame(
     Ok(())
 }
 
-/// Writes the body's particles with `length_ratio_density` and `stretch`; `fields` adds the
-/// fluid's density and pressure at them. Nothing without a body.
+/// Writes every body's particles, body after body, with `body` (the body's index in the
+/// scene), `length_ratio_density` and `stretch`; `fields` adds the fluid's density and pressure
+/// at them. Nothing without bodies.
 pub fn write_body_frame(
     sim: &Simulation,
     path: &Path,
     ply: bool,
     fields: bool,
 ) -> Result<(), OutputError> {
-    let Some(body) = sim.body() else {
+    let bodies = sim.bodies();
+    if bodies.is_empty() {
         return Ok(());
-    };
-    let st = body.state();
+    }
+    let (mut positions, mut velocities, mut ids, mut body_index) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (k, body) in bodies.iter().enumerate() {
+        let st = body.state();
+        positions.extend_from_slice(st.positions());
+        velocities.extend_from_slice(st.velocities());
+        ids.extend_from_slice(st.ids());
+        body_index.extend(std::iter::repeat_n(k as f32, st.len()));
+    }
+    let n = positions.len();
     let stretch = sim.body_stretch();
     let fluid = sim.fluid();
     let data = FrameData {
-        positions: st.positions(),
-        velocities: Some(st.velocities()),
+        positions: &positions,
+        velocities: Some(&velocities),
         // Empty before the first step.
-        densities: Some(fluid.partner_densities()).filter(|d| fields && d.len() == st.len()),
-        pressures: Some(fluid.partner_pressures()).filter(|p| fields && p.len() == st.len()),
-        ids: Some(st.ids()),
+        densities: Some(fluid.partner_densities()).filter(|d| fields && d.len() == n),
+        pressures: Some(fluid.partner_pressures()).filter(|p| fields && p.len() == n),
+        ids: Some(&ids),
         kind: ParticleKind::Body,
         extras: &[
+            ("body", &body_index),
             (
                 "length_ratio_density",
                 sim.coupled().length_ratio_densities(),
@@ -143,7 +155,7 @@ impl RunSink for FolderSink {
         let name = OutputFolder::fluid_frame(frame.index);
         write_fluid_frame(run.sim, &self.folder.root().join(&name), ply, true)?;
         log::debug!("t = {:.4} s: wrote {}", frame.time, name.display());
-        if run.sim.body().is_some() {
+        if !run.sim.bodies().is_empty() {
             let name = OutputFolder::body_frame(frame.index);
             write_body_frame(run.sim, &self.folder.root().join(name), ply, true)?;
         }

@@ -123,11 +123,22 @@ pub fn picture(settings: &RenderSettings, sim: &Simulation) -> RgbImage {
     }];
     let stretch = sim.body_stretch();
     let body_color = |k: usize| body_color(settings, stretch[k]);
-    if let Some(body) = sim.body() {
+    // One set per body (its own particle radius), coloured from the shared stretch array.
+    let mut offset = 0;
+    let mut body_colors = Vec::new();
+    for body in sim.bodies() {
+        body_colors.push((offset, body.state().len()));
+        offset += body.state().len();
+    }
+    let shifted: Vec<_> = body_colors
+        .iter()
+        .map(|&(start, _)| move |k: usize| body_color(start + k))
+        .collect();
+    for ((body, color), &l0) in sim.bodies().iter().zip(&shifted).zip(&setup.body_spacings) {
         sets.push(Splats {
             positions: body.state().positions(),
-            radius: 0.5 * setup.body_spacing,
-            color: &body_color,
+            radius: 0.5 * l0,
+            color,
         });
     }
     let mut image = render(settings, &sets);

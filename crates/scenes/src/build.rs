@@ -9,7 +9,7 @@ use crate::model::{
 use crate::points::carve;
 use crate::simulation::{BodyLayout, Setup, Simulation};
 use glam::Vec3;
-use springsph_coupling::{BodyVolumes, CoupledSimulation, CouplingParams};
+use springsph_coupling::{BodyVolumes, CoupledBody, CoupledSimulation, CouplingParams};
 use springsph_fluid::{sampling, Boundary, FluidSolver, FluidState};
 use springsph_softbody::{shapes, BodyParams, BodyState, Integrator, SoftBody, Springs};
 
@@ -22,30 +22,32 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
     params.validate()?;
     let d = params.particle_spacing;
     let mut water = water(scene)?;
-    let built = scene.body.as_ref().map(build_body).transpose()?;
-    let body_spacing = scene.body.as_ref().map_or(d, |b| b.spacing);
-    if let Some((body, _)) = &built {
+    let mut bodies = Vec::with_capacity(scene.bodies.len());
+    for (k, settings) in scene.bodies.iter().enumerate() {
+        let (body, layout) = build_body(settings, params.gravity, &format!("bodies.{k}"))?;
         // Body particles sit l0/2 + d/2 from the nearest fluid particle, as at a wall.
         let before = water.len();
         carve(
             &mut water,
             body.state().positions(),
-            0.5 * (d + body_spacing),
+            0.5 * (d + settings.spacing),
         );
         if water.len() < before {
             log::info!(
-                "{}: removed {} fluid particles overlapping the body",
+                "{}: removed {} fluid particles overlapping body {k}",
                 scene.name,
                 before - water.len()
             );
         }
-        if water.is_empty() {
-            return Err(SceneError::InvalidValue {
-                key: "water".into(),
-                value: format!("{:?}..{:?}", scene.water.min, scene.water.max),
-                rule: "lies entirely inside the body: no fluid particle is left".into(),
-            });
-        }
+        let pulse = pulse(settings, &body, &layout, k)?;
+        bodies.push((body, layout, pulse));
+    }
+    if water.is_empty() {
+        return Err(SceneError::InvalidValue {
+            key: "water".into(),
+            value: format!("{:?}..{:?}", scene.water.min, scene.water.max),
+            rule: "lies entirely inside the bodies: no fluid particle is left".into(),
+        });
     }
     let (tank_min, tank_max) = (
         Vec3::from_array(scene.tank.min),
@@ -59,7 +61,7 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
         tank_max,
         fluid_spacing: d,
         support_radius: params.support_radius,
-        body_spacing,
+        body_spacings: scene.bodies.iter().map(|b| b.spacing).collect(),
         rest_density: params.rest_density,
         gravity: f64::from(params.gravity_vector().length()),
         fluid_particle_volume: mass / params.rest_density,
@@ -68,17 +70,28 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
         settle_time: scene.settle_time,
     };
     let solver = FluidSolver::new(params, state, boundary)?;
-    let (body, layout) = built.unzip();
-    let pulse = pulse(scene, body.as_ref(), layout.as_ref())?;
-    let mut coupled = CoupledSimulation::new(solver, body, coupling(scene, body_spacing))?;
+    let mut coupled_bodies = Vec::with_capacity(bodies.len());
+    let (mut layouts, mut pulses) = (Vec::new(), Vec::new());
+    for ((body, layout, pulse), settings) in bodies.into_iter().zip(&scene.bodies) {
+        let volumes = match scene.coupling.body_volumes {
+            BodyVolumeModel::Akinci => BodyVolumes::Akinci,
+            BodyVolumeModel::Lattice => BodyVolumes::Lattice {
+                spacing: settings.spacing,
+            },
+        };
+        coupled_bodies.push(CoupledBody { body, volumes });
+        layouts.push(layout);
+        pulses.push(pulse);
+    }
+    let mut coupled = CoupledSimulation::new(solver, coupled_bodies, coupling(scene))?;
     let settling = scene.settle_time > 0.0;
     coupled
         .fluid_mut()
         .set_velocity_damping(if settling { scene.settle_damping } else { 0.0 })?;
     Ok(Simulation {
         coupled,
-        layout,
-        pulse,
+        layouts,
+        pulses,
         setup,
         settling,
     })
@@ -143,14 +156,8 @@ fn tank(scene: &Scene, volume: f32) -> Result<Boundary, SceneError> {
 }
 
 /// The coupling parameters of the scene.
-fn coupling(scene: &Scene, body_spacing: f32) -> CouplingParams {
+fn coupling(scene: &Scene) -> CouplingParams {
     CouplingParams {
-        body_volumes: match scene.coupling.body_volumes {
-            BodyVolumeModel::Akinci => BodyVolumes::Akinci,
-            BodyVolumeModel::Lattice => BodyVolumes::Lattice {
-                spacing: body_spacing,
-            },
-        },
         length_ratio_threshold: scene.coupling.length_ratio_threshold,
         min_length_ratio_density: scene.coupling.min_length_ratio_density,
         max_length_ratio_density: scene.coupling.max_length_ratio_density,
@@ -159,36 +166,42 @@ fn coupling(scene: &Scene, body_spacing: f32) -> CouplingParams {
     }
 }
 
-/// The bell's pulse, if the scene asks for one (only a bell can pulse).
+/// Body `k`'s pulse, if it asks for one (only a bell can pulse).
 fn pulse(
-    scene: &Scene,
-    body: Option<&SoftBody>,
-    layout: Option<&BodyLayout>,
+    settings: &BodySettings,
+    body: &SoftBody,
+    layout: &BodyLayout,
+    k: usize,
 ) -> Result<Option<Pulse>, SceneError> {
-    let Some(settings) = scene.body.as_ref().and_then(|b| b.pulse.clone()) else {
+    let Some(pulse) = settings.pulse.clone() else {
         return Ok(None);
     };
-    match (layout, body) {
-        (Some(BodyLayout::Bell { centre, radius }), Some(b)) => {
-            let springs = b.springs();
-            Ok(Some(Pulse::new(
-                settings,
-                b.state().positions(),
-                springs.first(),
-                springs.second(),
-                springs.rest_lengths(),
-                *centre,
-                *radius,
-            )))
-        }
-        _ => Err(SceneError::Invalid(
-            "body.pulse needs a bell (body.shape = { bell = ... })".into(),
-        )),
-    }
+    let BodyLayout::Bell { centre, radius } = layout else {
+        return Err(SceneError::InvalidValue {
+            key: format!("bodies.{k}.pulse"),
+            value: "a pulse".into(),
+            rule: "needs a bell (shape = { bell = ... })".into(),
+        });
+    };
+    let springs = body.springs();
+    Ok(Some(Pulse::new(
+        pulse,
+        body.state().positions(),
+        springs.first(),
+        springs.second(),
+        springs.rest_lengths(),
+        *centre,
+        *radius,
+    )))
 }
 
-/// Builds the scene's body: particles, fixed rim, springs by radius, integrator.
-fn build_body(settings: &BodySettings) -> Result<(SoftBody, BodyLayout), SceneError> {
+/// Builds a body (scene key `key`): particles, fixed rim, springs by radius, integrator, and
+/// the scene's gravity.
+fn build_body(
+    settings: &BodySettings,
+    gravity: [f32; 3],
+    key: &str,
+) -> Result<(SoftBody, BodyLayout), SceneError> {
     let l0 = settings.spacing;
     let (points, rim, layout) = body_points(&settings.shape, l0)?;
     let mass = shapes::particle_mass(settings.specific_gravity, l0)?;
@@ -198,7 +211,7 @@ fn build_body(settings: &BodySettings) -> Result<(SoftBody, BodyLayout), SceneEr
         FixedParticles::SheetRim => {
             if rim.is_empty() {
                 return Err(SceneError::InvalidValue {
-                    key: "body.fixed".into(),
+                    key: format!("{key}.fixed"),
                     value: "\"sheet-rim\"".into(),
                     rule: "needs a sheet or a bell (body.shape)".into(),
                 });
@@ -227,7 +240,7 @@ fn build_body(settings: &BodySettings) -> Result<(SoftBody, BodyLayout), SceneEr
         springs,
         BodyParams {
             integrator,
-            ..BodyParams::default()
+            gravity,
         },
     )?;
     Ok((body, layout))

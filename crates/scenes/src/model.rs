@@ -239,10 +239,10 @@ pub struct Scene {
     pub tank: TankSettings,
     /// The initial water.
     pub water: BlockSettings,
-    /// A body, if the scene has one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub body: Option<BodySettings>,
-    /// Coupling switches (used when there is a body).
+    /// The bodies (`[[bodies]]` tables), each a mass-spring network of its own.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bodies: Vec<BodySettings>,
+    /// Coupling switches (used when there are bodies).
     #[serde(default)]
     pub coupling: CouplingSettings,
 }

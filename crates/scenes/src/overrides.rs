@@ -9,8 +9,14 @@ impl Scene {
         toml::to_string(self).map_err(|e| SceneError::Invalid(e.to_string()))
     }
 
-    /// Parses a scene from TOML text; `origin` names the source in errors.
+    /// Parses a scene from TOML text; `origin` names the source in errors. A `[body]` table
+    /// (one body, the format before several bodies) is refused with how to write it now.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, SceneError> {
+        if toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("body")) {
+            return Err(SceneError::Invalid(format!(
+                "{origin}: a scene's bodies are `[[bodies]]` tables now (a scene may hold several): write `[[bodies]]` for `[body]` and `[bodies.shape.…]` for `[body.shape.…]`"
+            )));
+        }
         toml::from_str(text).map_err(|e| {
             let message = e.to_string();
             let hint = typo_hint(e.message()).unwrap_or_default();
@@ -18,9 +24,9 @@ impl Scene {
         })
     }
 
-    /// A copy with `key.path=value` applied. The key must exist; the value is parsed as TOML
-    /// (a bare word that is not valid TOML is taken as a string), and integers are accepted
-    /// where a float is expected. One assignment per call.
+    /// A copy with `key.path=value` applied. The key must exist (a body is `bodies.K`, K from
+    /// 0); the value is parsed as TOML (a bare word that is not valid TOML is taken as a
+    /// string), and integers are accepted where a float is expected. One assignment per call.
     pub fn with_override(&self, assignment: &str) -> Result<Self, SceneError> {
         let (key, raw) = assignment
             .split_once('=')
@@ -32,13 +38,15 @@ impl Scene {
         let all_keys = key_paths(&root, "");
         let mut node = &mut root;
         for part in key.split('.') {
-            node = node
-                .as_table_mut()
-                .and_then(|t| t.get_mut(part))
-                .ok_or_else(|| SceneError::UnknownKey {
-                    key: key.to_string(),
-                    suggestion: nearest(key, &all_keys),
-                })?;
+            let child = match node {
+                toml::Value::Table(t) => t.get_mut(part),
+                toml::Value::Array(a) => part.parse::<usize>().ok().and_then(|k| a.get_mut(k)),
+                _ => None,
+            };
+            node = child.ok_or_else(|| SceneError::UnknownKey {
+                key: key.to_string(),
+                suggestion: nearest(key, &all_keys),
+            })?;
         }
         let mut value = parse_value(raw);
         if let (toml::Value::Float(_), toml::Value::Integer(i)) = (&*node, &value) {
@@ -57,19 +65,34 @@ fn parse_value(raw: &str) -> toml::Value {
         .unwrap_or_else(|| toml::Value::String(raw.to_string()))
 }
 
-/// Every key path of a TOML tree (tables and leaves).
+/// Every key path of a TOML tree (tables, array elements by index, and leaves).
 fn key_paths(value: &toml::Value, prefix: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    if let Some(table) = value.as_table() {
-        for (k, v) in table {
-            let path = if prefix.is_empty() {
-                k.clone()
-            } else {
-                format!("{prefix}.{k}")
-            };
-            out.extend(key_paths(v, &path));
-            out.push(path);
+    let join = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
         }
+    };
+    let mut out = Vec::new();
+    match value {
+        toml::Value::Table(table) => {
+            for (k, v) in table {
+                let path = join(k);
+                out.extend(key_paths(v, &path));
+                out.push(path);
+            }
+        }
+        toml::Value::Array(items) => {
+            for (k, v) in items.iter().enumerate() {
+                let path = join(&k.to_string());
+                if v.is_table() {
+                    out.extend(key_paths(v, &path));
+                    out.push(path);
+                }
+            }
+        }
+        _ => {}
     }
     out
 }

@@ -179,7 +179,7 @@ impl<'s, 'k> Runner<'s, 'k> {
             "{}: {} fluid, {} body, {} wall particles, {} s{}",
             self.scene.name,
             self.sim.fluid().state().len(),
-            self.sim.body().map_or(0, |b| b.state().len()),
+            self.sim.body_particle_count(),
             self.sim.fluid().boundary().len(),
             self.scene.duration,
             if self.resumed {
@@ -302,7 +302,7 @@ impl<'s, 'k> Runner<'s, 'k> {
         let summary = Summary {
             scene: self.scene.name.clone(),
             fluid_particles: fluid.state().len(),
-            body_particles: self.sim.body().map_or(0, |b| b.state().len()),
+            body_particles: self.sim.body_particle_count(),
             wall_particles: fluid.boundary().len(),
             steps,
             simulated_time_s: fluid.time(),
@@ -382,11 +382,12 @@ fn too_fast(sim: &Simulation, limit: f32) -> Option<Failure> {
             .fold((0.0f32, 0u32), |a, b| if b.0 > a.0 { b } else { a })
     };
     let fluid = sim.fluid().state();
-    let body = sim
-        .body()
+    let bodies = sim
+        .bodies()
+        .iter()
         .map(|b| ("body", fastest(b.state().velocities(), b.state().ids())));
     std::iter::once(("fluid", fastest(fluid.velocities(), fluid.ids())))
-        .chain(body)
+        .chain(bodies)
         .find(|(_, (speed, _))| *speed > limit)
         .map(|(kind, (speed, id))| Failure {
             kind,

@@ -37,8 +37,8 @@ pub struct Setup {
     pub fluid_spacing: f32,
     /// SPH support radius h (m).
     pub support_radius: f32,
-    /// Body particle spacing l0 (m); the fluid's spacing without a body.
-    pub body_spacing: f32,
+    /// Each body's particle spacing l0 (m).
+    pub body_spacings: Vec<f32>,
     /// Rest density of the fluid (kg/m³).
     pub rest_density: f32,
     /// Magnitude of gravity (m/s²).
@@ -57,8 +57,8 @@ pub struct Setup {
 #[derive(Debug)]
 pub struct Simulation {
     pub(crate) coupled: CoupledSimulation,
-    pub(crate) layout: Option<BodyLayout>,
-    pub(crate) pulse: Option<Pulse>,
+    pub(crate) layouts: Vec<BodyLayout>,
+    pub(crate) pulses: Vec<Option<Pulse>>,
     pub(crate) setup: Setup,
     pub(crate) settling: bool,
 }
@@ -78,21 +78,21 @@ impl Simulation {
     pub fn fluid(&self) -> &FluidSolver {
         self.coupled.fluid()
     }
-    /// The body, if the scene has one.
-    pub fn body(&self) -> Option<&SoftBody> {
-        self.coupled.body()
+    /// The bodies, in the scene's order.
+    pub fn bodies(&self) -> &[SoftBody] {
+        self.coupled.bodies()
     }
     /// The coupled simulation.
     pub fn coupled(&self) -> &CoupledSimulation {
         &self.coupled
     }
-    /// The body's layout, if the scene has a body.
-    pub fn layout(&self) -> Option<&BodyLayout> {
-        self.layout.as_ref()
+    /// Each body's layout.
+    pub fn layouts(&self) -> &[BodyLayout] {
+        &self.layouts
     }
-    /// The bell's pulse, if the body has one.
-    pub fn pulse(&self) -> Option<&Pulse> {
-        self.pulse.as_ref()
+    /// Body `k`'s pulse, if it has one.
+    pub fn pulse(&self, k: usize) -> Option<&Pulse> {
+        self.pulses.get(k).and_then(Option::as_ref)
     }
     /// The scene's fixed quantities.
     pub fn setup(&self) -> &Setup {
@@ -120,21 +120,29 @@ impl Simulation {
             self.settling = false;
             self.coupled.fluid_mut().set_velocity_damping(0.0)?;
         }
-        if let (Some(pulse), Some(body)) = (self.pulse.as_ref(), self.coupled.body_mut()) {
-            pulse.apply(
-                (time - self.setup.settle_time).max(0.0),
-                body.springs_mut().rest_lengths_mut(),
-            );
+        for (pulse, body) in self.pulses.iter().zip(self.coupled.bodies_mut()) {
+            if let Some(pulse) = pulse {
+                pulse.apply(
+                    (time - self.setup.settle_time).max(0.0),
+                    body.springs_mut().rest_lengths_mut(),
+                );
+            }
         }
         self.coupled.step()
     }
 
-    /// Largest `|r|/r0` over each body particle's springs (1 without springs; empty without a
-    /// body).
+    /// Largest `|r|/r0` over each particle's springs (1 without springs), for every body
+    /// particle, body after body (the order of the coupling's partner arrays).
     pub fn body_stretch(&self) -> Vec<f32> {
-        self.body()
-            .map(|b| particle_stretch(b.springs(), b.state().positions()))
-            .unwrap_or_default()
+        self.bodies()
+            .iter()
+            .flat_map(|b| particle_stretch(b.springs(), b.state().positions()))
+            .collect()
+    }
+
+    /// Body particles of all bodies together.
+    pub fn body_particle_count(&self) -> usize {
+        self.bodies().iter().map(|b| b.state().len()).sum()
     }
 
     /// Copies the state that carries over between steps into `snapshot`, reusing its buffers.

@@ -106,8 +106,8 @@ impl Scene {
             ));
         }
         let mut total = validate_tank_and_water(self)?;
-        if let Some(body) = &self.body {
-            total += validate_body(body, &self.tank)?;
+        for (k, body) in self.bodies.iter().enumerate() {
+            total += validate_body(body, &self.tank, &format!("bodies.{k}"))?;
         }
         validate_coupling(&self.coupling)?;
         if total > MAX_PARTICLES as f64 {
@@ -183,27 +183,28 @@ fn validate_tank_and_water(scene: &Scene) -> Result<f64, SceneError> {
     Ok(water_count + wall_count)
 }
 
-/// The body's own values, its extent inside the tank and its pulse; returns about how many
-/// particles it has.
-fn validate_body(body: &BodySettings, tank: &TankSettings) -> Result<f64, SceneError> {
-    positive("body.spacing", f64::from(body.spacing))?;
-    positive("body.specific_gravity", f64::from(body.specific_gravity))?;
-    non_negative("body.stiffness", f64::from(body.stiffness))?;
-    non_negative("body.damping", f64::from(body.damping))?;
-    positive("body.connection_radius", f64::from(body.connection_radius))?;
+/// The body at scene key `key` (`bodies.K`): its own values, its extent inside the tank and its
+/// pulse; returns about how many particles it has.
+fn validate_body(body: &BodySettings, tank: &TankSettings, key: &str) -> Result<f64, SceneError> {
+    let k = |name: &str| format!("{key}.{name}");
+    positive(&k("spacing"), f64::from(body.spacing))?;
+    positive(&k("specific_gravity"), f64::from(body.specific_gravity))?;
+    non_negative(&k("stiffness"), f64::from(body.stiffness))?;
+    non_negative(&k("damping"), f64::from(body.damping))?;
+    positive(&k("connection_radius"), f64::from(body.connection_radius))?;
     // A multiple of the spacing: below 1 no spring joins neighbours, and the springs
     // per particle grow with its cube.
     if !(1.0..=8.0).contains(&body.connection_radius) {
         return Err(invalid(
-            "body.connection_radius",
+            &k("connection_radius"),
             body.connection_radius,
-            "must be in [1, 8] (a multiple of body.spacing)",
+            "must be in [1, 8] (a multiple of the body's spacing)",
         ));
     }
-    let (lo, hi, count) = body_extent(&body.shape, body.spacing)?;
+    let (lo, hi, count) = body_extent(&body.shape, body.spacing, key)?;
     if !inside(lo, hi, tank.min, tank.max) {
         return Err(invalid(
-            "body.shape",
+            &k("shape"),
             format!("{lo:?}..{hi:?}"),
             &format!(
                 "the body must lie inside the tank {:?}..{:?}",
@@ -212,10 +213,10 @@ fn validate_body(body: &BodySettings, tank: &TankSettings) -> Result<f64, SceneE
         ));
     }
     if let Some(p) = &body.pulse {
-        positive("body.pulse.period", p.period)?;
+        positive(&k("pulse.period"), p.period)?;
         if !(p.contraction.is_finite() && (0.0..1.0).contains(&p.contraction)) {
             return Err(invalid(
-                "body.pulse.contraction",
+                &k("pulse.contraction"),
                 p.contraction,
                 "must be in [0, 1): the share of the rest length taken away",
             ));
@@ -225,7 +226,7 @@ fn validate_body(body: &BodySettings, tank: &TankSettings) -> Result<f64, SceneE
             && p.contract_fraction < 1.0)
         {
             return Err(invalid(
-                "body.pulse.contract_fraction",
+                &k("pulse.contract_fraction"),
                 p.contract_fraction,
                 "must be in (0, 1): the share of the period spent contracting",
             ));
@@ -235,7 +236,12 @@ fn validate_body(body: &BodySettings, tank: &TankSettings) -> Result<f64, SceneE
 }
 
 /// The bounding box of a body's particle centres and about how many particles it has.
-fn body_extent(shape: &BodyShape, l0: f32) -> Result<([f32; 3], [f32; 3], f64), SceneError> {
+fn body_extent(
+    shape: &BodyShape,
+    l0: f32,
+    key: &str,
+) -> Result<([f32; 3], [f32; 3], f64), SceneError> {
+    let k = |name: &str| format!("{key}.{name}");
     match shape {
         BodyShape::Sheet {
             min,
@@ -243,10 +249,10 @@ fn body_extent(shape: &BodyShape, l0: f32) -> Result<([f32; 3], [f32; 3], f64), 
             nz,
             layers,
         } => {
-            finite3("body.shape.sheet.min", *min)?;
+            finite3(&k("shape.sheet.min"), *min)?;
             if *nx < 2 || *nz < 2 || *layers < 1 {
                 return Err(invalid(
-                    "body.shape.sheet",
+                    &k("shape.sheet"),
                     format!("nx = {nx}, nz = {nz}, layers = {layers}"),
                     "needs nx, nz >= 2 and layers >= 1",
                 ));
@@ -261,10 +267,10 @@ fn body_extent(shape: &BodyShape, l0: f32) -> Result<([f32; 3], [f32; 3], f64), 
             Ok((*min, hi, count))
         }
         BodyShape::Box { min, counts } => {
-            finite3("body.shape.box.min", *min)?;
+            finite3(&k("shape.box.min"), *min)?;
             if counts.iter().any(|&n| n < 2) {
                 return Err(invalid(
-                    "body.shape.box.counts",
+                    &k("shape.box.counts"),
                     format!("{counts:?}"),
                     "needs at least 2 particles on every axis",
                 ));
@@ -274,13 +280,13 @@ fn body_extent(shape: &BodyShape, l0: f32) -> Result<([f32; 3], [f32; 3], f64), 
             Ok((*min, hi, count))
         }
         BodyShape::Bell { centre, radius } => {
-            finite3("body.shape.bell.centre", *centre)?;
-            positive("body.shape.bell.radius", f64::from(*radius))?;
+            finite3(&k("shape.bell.centre"), *centre)?;
+            positive(&k("shape.bell.radius"), f64::from(*radius))?;
             if *radius < 2.0 * l0 {
                 return Err(invalid(
-                    "body.shape.bell.radius",
+                    &k("shape.bell.radius"),
                     radius,
-                    "must be at least 2 × body.spacing",
+                    "must be at least 2 × the body's spacing",
                 ));
             }
             let lo = [centre[0] - radius, centre[1], centre[2] - radius];
@@ -380,23 +386,28 @@ mod tests {
             ),
             (
                 "membrane",
-                "body.specific_gravity=0",
-                "body.specific_gravity",
+                "bodies.0.specific_gravity=0",
+                "bodies.0.specific_gravity",
                 "> 0",
             ),
-            ("membrane", "body.spacing=-0.01", "body.spacing", "> 0"),
             (
                 "membrane",
-                "body.connection_radius=0.9",
-                "body.connection_radius",
+                "bodies.0.spacing=-0.01",
+                "bodies.0.spacing",
+                "> 0",
+            ),
+            (
+                "membrane",
+                "bodies.0.connection_radius=0.9",
+                "bodies.0.connection_radius",
                 "[1, 8]",
             ),
             ("membrane", "duration=0", "duration", "> 0"),
             ("membrane", "water.max=[5,5,5]", "water", "inside the tank"),
             (
                 "membrane",
-                "body.shape={sheet={min=[5,5,5],nx=3,nz=3,layers=1}}",
-                "body.shape",
+                "bodies.0.shape={sheet={min=[5,5,5],nx=3,nz=3,layers=1}}",
+                "bodies.0.shape",
                 "inside the tank",
             ),
             (
@@ -407,14 +418,14 @@ mod tests {
             ),
             (
                 "falling-box",
-                "body.shape.box.counts=[1,4,4]",
-                "body.shape.box.counts",
+                "bodies.0.shape.box.counts=[1,4,4]",
+                "bodies.0.shape.box.counts",
                 "at least 2",
             ),
             (
                 "jellyfish",
-                "body.pulse.contraction=1.5",
-                "body.pulse.contraction",
+                "bodies.0.pulse.contraction=1.5",
+                "bodies.0.pulse.contraction",
                 "[0, 1)",
             ),
             (

@@ -19,6 +19,12 @@ fn numeric_keys(scene: &Scene) -> Vec<(String, f64)> {
                     walk(v, &key, out);
                 }
             }
+            // A body is `bodies.K`; arrays of numbers (corners, gravity) are left whole.
+            toml::Value::Array(items) if items.iter().all(toml::Value::is_table) => {
+                for (k, v) in items.iter().enumerate() {
+                    walk(v, &format!("{prefix}.{k}"), out);
+                }
+            }
             toml::Value::Float(x) => out.push((prefix.to_string(), *x)),
             toml::Value::Integer(i) => out.push((prefix.to_string(), *i as f64)),
             _ => {}

@@ -32,9 +32,10 @@ fn energy_budget(scene: &Scene, summary: &Summary) -> f64 {
     let d = f64::from(scene.fluid.particle_spacing);
     let fluid_mass =
         summary.fluid_particles as f64 * f64::from(scene.fluid.rest_density) * d * d * d;
-    let body_mass = scene.body.as_ref().map_or(0.0, |b| {
+    // Every body particle as heavy as the heaviest body's (the particles are counted together).
+    let body_mass = scene.bodies.iter().fold(0.0f64, |m, b| {
         let l0 = f64::from(b.spacing);
-        summary.body_particles as f64 * f64::from(b.specific_gravity) * 1000.0 * l0 * l0 * l0
+        m.max(summary.body_particles as f64 * f64::from(b.specific_gravity) * 1000.0 * l0 * l0 * l0)
     });
     let height = f64::from(scene.tank.max[1] - scene.tank.min[1]);
     (fluid_mass + body_mass) * 9.81 * height
@@ -67,7 +68,7 @@ fn a_box_dropped_from_ten_times_its_height_splashes_without_leaking() {
         &[
             "output.frames=false",
             "tank.max=[0.2,0.5,0.2]",
-            "body.shape.box.min=[0.0825,0.415,0.0825]",
+            "bodies.0.shape.box.min=[0.0825,0.415,0.0825]",
             "duration=0.6",
         ],
     );
@@ -84,8 +85,8 @@ fn fluid_poured_onto_a_fixed_bodys_corner_flows_round_it() {
         builtin("falling-box").unwrap(),
         &[
             "output.frames=false",
-            "body.fixed=\"all\"",
-            "body.shape.box.min=[0.05,0.03,0.05]",
+            "bodies.0.fixed=\"all\"",
+            "bodies.0.shape.box.min=[0.05,0.03,0.05]",
             "water.min=[0.06,0.09,0.06]",
             "water.max=[0.12,0.19,0.12]",
             "duration=0.5",
@@ -103,8 +104,8 @@ fn springs_a_hundred_times_stiffer_stay_stable_with_the_implicit_integrator() {
         builtin("falling-box").unwrap(),
         &[
             "output.frames=false",
-            "body.stiffness=1000",
-            "body.integrator=\"implicit\"",
+            "bodies.0.stiffness=1000",
+            "bodies.0.integrator=\"implicit\"",
             "duration=0.5",
         ],
     );
@@ -123,7 +124,7 @@ fn a_membrane_loaded_to_its_clamp_limit_still_holds_the_fluid() {
         builtin("membrane").unwrap(),
         &[
             "output.frames=false",
-            "body.stiffness=5",
+            "bodies.0.stiffness=5",
             "coupling.min_length_ratio_density=0.5",
         ],
     );

@@ -67,7 +67,7 @@ fn membrane_run(threshold: bool, duration: f64) -> Map<String, Value> {
         .unwrap()
         .with_override("output.frames=false")
         .unwrap()
-        .with_override("body.stiffness=5")
+        .with_override("bodies.0.stiffness=5")
         .unwrap()
         .with_override(&format!("coupling.length_ratio_threshold={threshold}"))
         .unwrap()
@@ -106,7 +106,7 @@ fn falling_box_run(specific_gravity: f32, duration: f64) -> Map<String, Value> {
         .unwrap()
         .with_override(&format!("duration={duration}"))
         .unwrap()
-        .with_override(&format!("body.specific_gravity={specific_gravity}"))
+        .with_override(&format!("bodies.0.specific_gravity={specific_gravity}"))
         .unwrap();
     run_scene(&scene).0
 }
@@ -233,7 +233,7 @@ fn iisph_membrane_holds_the_fluid() {
     // 3.74 and at up to 4 ms to 5.3 with fluid at 7 m/s and a particle through it.
     // The speed bound caught Chebyshev extrapolation from the second iteration on (resting
     // water jittering at up to 1.2 m/s, 0.70 at the end).
-    let m = iisph_run("membrane", &["body.stiffness=5"]);
+    let m = iisph_run("membrane", &["bodies.0.stiffness=5"]);
     assert_eq!(m["max_penetrated_fluid_particles"].as_u64(), Some(0));
     let stretch = m["max_body_stretch"].as_f64().unwrap();
     assert!(stretch > 1.5 && stretch < 3.2, "max stretch {stretch}");

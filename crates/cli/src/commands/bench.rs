@@ -33,7 +33,7 @@ pub enum Edit {
     SearchSkin(f32),
     /// The fluid's sound speed (m/s).
     SoundSpeed(f32),
-    /// The body's spring stiffness (N/m).
+    /// Every body's spring stiffness (N/m).
     BodyStiffness(f32),
 }
 
@@ -58,7 +58,7 @@ impl Edit {
             Edit::SearchSkin(skin) => scene.fluid.search_skin = skin,
             Edit::SoundSpeed(c) => scene.fluid.sound_speed = c,
             Edit::BodyStiffness(k) => {
-                if let Some(body) = &mut scene.body {
+                for body in &mut scene.bodies {
                     body.stiffness = k;
                 }
             }

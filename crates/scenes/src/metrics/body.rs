@@ -10,25 +10,28 @@ use crate::points::centroid;
 use crate::simulation::{BodyLayout, Simulation};
 use serde::{Deserialize, Serialize};
 
-/// The body's metrics.
+/// The bodies' metrics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BodyMetrics {
-    /// A bell's crossings, checked every step.
-    crossings: Option<BellCrossings>,
+    /// Each bell's crossings, checked every step (`None` for the other bodies).
+    crossings: Vec<Option<BellCrossings>>,
     max_penetrated: usize,
     max_stretch: f32,
     min_l_dens: f32,
     max_l_dens: f32,
 }
 
-/// The body over the run (`summary.json`).
+/// The bodies over the run (`summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BodyReport {
-    /// Fluid particles on the wrong side of the body at the end (see the crate docs).
+    /// How many bodies the scene has.
+    pub bodies: usize,
+    /// Fluid particles on the wrong side of a body at the end, summed over the bodies (see the
+    /// crate docs).
     pub penetrated_fluid_particles: usize,
     /// The most of those at any output frame.
     pub max_penetrated_fluid_particles: usize,
-    /// Largest `|r|/r0` over springs and output frames.
+    /// Largest `|r|/r0` over every body's springs and the output frames.
     pub max_body_stretch: f32,
     /// Smallest `L_dens` over the output frames.
     pub min_length_ratio_density: f32,
@@ -39,18 +42,25 @@ pub struct BodyReport {
 }
 
 impl BodyMetrics {
-    /// For the body of `sim` as built (a bell's crossings start from its rest shape).
+    /// For the bodies of `sim` as built (a bell's crossings start from its rest shape).
     pub fn new(sim: &Simulation) -> Self {
-        let crossings = match (sim.layout(), sim.body()) {
-            (Some(BodyLayout::Bell { centre, .. }), Some(b)) => Some(BellCrossings::new(
-                b.state().positions(),
-                *centre,
-                sim.setup().body_spacing,
-                sim.setup().support_radius,
-                sim.fluid().state().len(),
-            )),
-            _ => None,
-        };
+        let setup = sim.setup();
+        let crossings = sim
+            .layouts()
+            .iter()
+            .zip(sim.bodies())
+            .zip(&setup.body_spacings)
+            .map(|((layout, body), &l0)| match layout {
+                BodyLayout::Bell { centre, .. } => Some(BellCrossings::new(
+                    body.state().positions(),
+                    *centre,
+                    l0,
+                    setup.support_radius,
+                    sim.fluid().state().len(),
+                )),
+                _ => None,
+            })
+            .collect();
         Self {
             crossings,
             max_penetrated: 0,
@@ -60,39 +70,78 @@ impl BodyMetrics {
         }
     }
 
-    /// Fluid particles on the wrong side of the body now.
-    fn penetrated(&self, sim: &Simulation) -> usize {
-        let (Some(body), Some(layout)) = (sim.body(), sim.layout()) else {
-            return 0;
-        };
+    /// Fluid particles on the wrong side of body `k` now.
+    fn penetrated_by(&self, sim: &Simulation, k: usize) -> usize {
         let fluid = sim.fluid().state().positions();
-        let (positions, l0) = (body.state().positions(), sim.setup().body_spacing);
-        match layout {
+        let positions = sim.bodies()[k].state().positions();
+        let l0 = sim.setup().body_spacings[k];
+        match &sim.layouts()[k] {
             BodyLayout::Box { interior } => inside_solid(fluid, positions, interior, l0),
-            BodyLayout::Bell { .. } => self.crossings.as_ref().map_or(0, BellCrossings::crossed),
+            BodyLayout::Bell { .. } => self.crossings[k].as_ref().map_or(0, BellCrossings::crossed),
             BodyLayout::Sheet => below_membrane(fluid, positions, l0),
         }
     }
+
+    /// Fluid particles on the wrong side of any body now, summed over the bodies.
+    fn penetrated(&self, sim: &Simulation) -> usize {
+        (0..sim.bodies().len())
+            .map(|k| self.penetrated_by(sim, k))
+            .sum()
+    }
+}
+
+/// Bodies with a centroid column of their own in `metrics.csv`; the others count in the
+/// summed and extreme columns only.
+pub const CENTROID_COLUMNS: usize = 8;
+
+/// The name of body `k`'s centroid column: `body_centroid_y_m` for the first body,
+/// `body_K_centroid_y_m` for the next seven; `None` past [`CENTROID_COLUMNS`].
+pub fn centroid_column(k: usize) -> Option<&'static str> {
+    const NAMES: [&str; 8] = [
+        "body_centroid_y_m",
+        "body_1_centroid_y_m",
+        "body_2_centroid_y_m",
+        "body_3_centroid_y_m",
+        "body_4_centroid_y_m",
+        "body_5_centroid_y_m",
+        "body_6_centroid_y_m",
+        "body_7_centroid_y_m",
+    ];
+    NAMES.get(k).copied()
 }
 
 impl Metric for BodyMetrics {
     type Report = BodyReport;
 
     fn at_frame(&mut self, sim: &Simulation, _time: f64, row: &mut FrameRow) {
-        let Some(body) = sim.body() else {
+        if sim.bodies().is_empty() {
             return;
-        };
-        let positions = body.state().positions();
+        }
         let penetrated = self.penetrated(sim);
-        row.push(("body_centroid_y_m", centroid(positions).y));
-        if let Some(BodyLayout::Box { .. }) = sim.layout() {
-            let fraction = free_surface_of(sim).map_or(f64::NAN, |s| {
-                submerged_fraction(positions, s, sim.setup().body_spacing)
-            });
-            row.push(("submerged_fraction", fraction));
+        for (k, body) in sim.bodies().iter().enumerate() {
+            let positions = body.state().positions();
+            if let Some(name) = centroid_column(k) {
+                row.push((name, centroid(positions).y));
+            }
+            if k == 0 {
+                if let BodyLayout::Box { .. } = sim.layouts()[0] {
+                    let fraction = free_surface_of(sim).map_or(f64::NAN, |s| {
+                        submerged_fraction(positions, s, sim.setup().body_spacings[0])
+                    });
+                    row.push(("submerged_fraction", fraction));
+                }
+            }
         }
         self.max_penetrated = self.max_penetrated.max(penetrated);
-        let stretch = body.springs().max_stretch(positions).unwrap_or(1.0);
+        let stretch = sim
+            .bodies()
+            .iter()
+            .map(|b| {
+                b.springs()
+                    .max_stretch(b.state().positions())
+                    .unwrap_or(1.0)
+            })
+            .fold(f32::NEG_INFINITY, f32::max);
         self.max_stretch = self.max_stretch.max(stretch);
         let l = sim.coupled().length_ratio_densities();
         let (lo, hi) = l.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |a, &v| {
@@ -110,14 +159,17 @@ impl Metric for BodyMetrics {
     }
 
     fn after_step(&mut self, sim: &Simulation, _dt: f32) {
-        if let (Some(c), Some(body)) = (self.crossings.as_mut(), sim.body()) {
-            let s = sim.fluid().state();
-            c.update(s.positions(), s.ids(), body.state().positions());
+        let s = sim.fluid().state();
+        for (c, body) in self.crossings.iter_mut().zip(sim.bodies()) {
+            if let Some(c) = c {
+                c.update(s.positions(), s.ids(), body.state().positions());
+            }
         }
     }
 
     fn report(&self, sim: &Simulation, _table: &MetricsTable) -> BodyReport {
         BodyReport {
+            bodies: sim.bodies().len(),
             penetrated_fluid_particles: self.penetrated(sim),
             max_penetrated_fluid_particles: self.max_penetrated,
             max_body_stretch: self.max_stretch,

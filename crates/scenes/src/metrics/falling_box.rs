@@ -1,4 +1,4 @@
-//! `falling-box`: an elastic box that falls into water and floats: how much of it is under
+//! `falling-box`: an elastic box (the scene's first body) that falls into water and floats: how much of it is under
 //! the free surface (Archimedes), where that surface is, and when the box came to rest; and
 //! fluid that got inside a solid body.
 
@@ -39,7 +39,10 @@ impl Metric for FallingBoxMetrics {
 
     fn report(&self, sim: &Simulation, table: &MetricsTable) -> FallingBoxReport {
         let s = sim.setup();
-        let positions = sim.body().map_or(&[][..], |b| b.state().positions());
+        let positions = sim
+            .bodies()
+            .first()
+            .map_or(&[][..], |b| b.state().positions());
         let surface = free_surface_of(sim);
         let lowest = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
         let heights: Vec<(f64, f64)> =
@@ -48,10 +51,11 @@ impl Metric for FallingBoxMetrics {
                 _ => Vec::new(),
             };
         FallingBoxReport {
-            submerged_fraction: surface.map(|h| submerged_fraction(positions, h, s.body_spacing)),
+            submerged_fraction: surface
+                .map(|h| submerged_fraction(positions, h, s.body_spacings[0])),
             free_surface_height_m: surface,
-            floor_gap_m: lowest - 0.5 * s.body_spacing - s.tank_min.y,
-            settle_time_s: settle_time(&heights, f64::from(SETTLE_BAND * s.body_spacing)),
+            floor_gap_m: lowest - 0.5 * s.body_spacings[0] - s.tank_min.y,
+            settle_time_s: settle_time(&heights, f64::from(SETTLE_BAND * s.body_spacings[0])),
             body_centroid_y_m: heights.last().map(|(_, y)| *y),
         }
     }
@@ -62,7 +66,9 @@ pub fn free_surface_of(sim: &Simulation) -> Option<f32> {
     let s = sim.setup();
     free_surface_height(
         sim.fluid().state().positions(),
-        sim.body().map_or(&[][..], |b| b.state().positions()),
+        sim.bodies()
+            .first()
+            .map_or(&[][..], |b| b.state().positions()),
         (s.tank_min, s.tank_max),
         s.fluid_particle_volume,
         s.support_radius,

@@ -1,4 +1,4 @@
-//! `jellyfish`: a pulsing bell swims; how far it rises per pulse, and fluid that crossed its
+//! `jellyfish`: a pulsing bell (the scene's first body) swims; how far it rises per pulse, and fluid that crossed its
 //! membrane.
 
 use super::probe::{FrameRow, Metric, MetricsTable};
@@ -38,9 +38,9 @@ impl Metric for JellyfishMetrics {
                 _ => Vec::new(),
             };
         let t0 = sim.setup().settle_time;
-        let period = sim.pulse().map_or(f64::INFINITY, |p| p.period());
+        let period = sim.pulse(0).map_or(f64::INFINITY, |p| p.period());
         let pulses = sim
-            .pulse()
+            .pulse(0)
             .map_or(0, |p| p.completed((sim.time() - t0).max(0.0)));
         // Centroid height at a time: the nearest output frame's.
         let at = |t: f64| {

@@ -15,7 +15,7 @@ mod jellyfish;
 mod membrane;
 mod probe;
 
-pub use body::{BodyMetrics, BodyReport};
+pub use body::{centroid_column, BodyMetrics, BodyReport, CENTROID_COLUMNS};
 pub use dam_break::{DamBreakMetrics, DamBreakReport};
 pub use falling_box::{
     free_surface_height, inside_solid, settle_time, submerged_fraction, FallingBoxMetrics,
@@ -69,7 +69,7 @@ pub struct SceneReport {
     /// The fluid.
     #[serde(flatten)]
     pub fluid: FluidReport,
-    /// The body, if the scene has one.
+    /// The bodies, if the scene has any.
     #[serde(flatten)]
     pub body: Option<BodyReport>,
     /// The scene kind's own.
@@ -108,10 +108,10 @@ impl SceneMetrics {
         let kind = match scene.kind {
             SceneKind::DamBreak => KindMetrics::DamBreak(DamBreakMetrics::default()),
             SceneKind::Hydrostatic => KindMetrics::Hydrostatic(HydrostaticMetrics::default()),
-            SceneKind::FallingBox if sim.body().is_some() => {
+            SceneKind::FallingBox if !sim.bodies().is_empty() => {
                 KindMetrics::FallingBox(FallingBoxMetrics)
             }
-            SceneKind::Jellyfish if sim.pulse().is_some() => {
+            SceneKind::Jellyfish if sim.pulse(0).is_some() => {
                 KindMetrics::Jellyfish(JellyfishMetrics)
             }
             _ => KindMetrics::None,
@@ -119,7 +119,7 @@ impl SceneMetrics {
         Self {
             fluid: FluidMetrics::default(),
             kind,
-            body: sim.body().map(|_| BodyMetrics::new(sim)),
+            body: (!sim.bodies().is_empty()).then(|| BodyMetrics::new(sim)),
         }
     }
 
