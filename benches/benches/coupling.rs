@@ -52,7 +52,7 @@ fn fluid_only(c: &mut Criterion) {
     });
     let mut with_body = CoupledSimulation::new(
         tank(),
-        vec![CoupledBody::akinci(membrane())],
+        vec![CoupledBody::akinci(membrane(), 0.005)],
         CouplingParams::default(),
     )
     .unwrap();

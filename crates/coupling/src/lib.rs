@@ -20,6 +20,13 @@
 //!    larger of the state equation at its threshold and the fluid's pressure extrapolated to
 //!    it (as at a wall), so a body at rest in still water feels the hydrostatic pressure.
 //!
+//! 4. **Contact**: body particles that no spring joins (the spring-aware search's lists, within
+//!    a body and between bodies) closer than their spacing push each other apart, equal and
+//!    opposite (`contact` module; [`CouplingParams::body_contact`]).
+//!
+//! Any number of bodies ([`CoupledBody`]) share one partner set, body after body
+//! ([`CoupledSimulation::body_range`]).
+//!
 //! Only what a simulation holds is computed: without a body it is the fluid step alone. A
 //! simulation always has a fluid (a body alone is a [`SoftBody`], stepped by itself).
 //!
@@ -51,6 +58,9 @@
 //! ```
 #![warn(missing_docs)]
 
+mod contact;
+
+use contact::{add_contact_forces, closest_pair, ContactInput};
 use glam::Vec3;
 use springsph_fluid::{FluidError, FluidSnapshot, FluidSolver, PartnerParticles, StepReport};
 use springsph_neighbors::PairFilter;
@@ -113,6 +123,13 @@ pub struct CouplingParams {
     pub max_length_ratio_density: f32,
     /// Base rest density of body particles (kg/m³), scaled by `L_dens`.
     pub body_rest_density: f32,
+    /// Contact between body particles that no spring joins (within a body and between bodies;
+    /// see the `contact` module): the spring-aware search's lists decide which pairs may
+    /// touch. On by default.
+    pub body_contact: bool,
+    /// Strength κ of that contact (dimensionless, ≥ 0): the penalty is `μ κ c²/r_c (1 − r/r_c)²`
+    /// with `c` the fluid's sound speed. Default 1.
+    pub contact_stiffness: f32,
     /// Let body particles that are not spring partners push each other through SPH pressure
     /// (self-collision, collisions between bodies). Off by default: within one stretched
     /// membrane it turns the lowered thresholds into in-plane repulsion that stretches the
@@ -127,6 +144,8 @@ impl Default for CouplingParams {
             min_length_ratio_density: 0.125,
             max_length_ratio_density: 1.0,
             body_rest_density: 1000.0,
+            body_contact: true,
+            contact_stiffness: 1.0,
             body_self_pressure: false,
         }
     }
@@ -148,6 +167,13 @@ impl CouplingParams {
         positive("min_length_ratio_density", self.min_length_ratio_density)?;
         positive("max_length_ratio_density", self.max_length_ratio_density)?;
         positive("body_rest_density", self.body_rest_density)?;
+        if !(self.contact_stiffness.is_finite() && self.contact_stiffness >= 0.0) {
+            return Err(CouplingError::InvalidParameter {
+                name: "contact_stiffness",
+                value: f64::from(self.contact_stiffness),
+                rule: "must be finite and >= 0",
+            });
+        }
         if self.min_length_ratio_density > self.max_length_ratio_density {
             return Err(CouplingError::InvalidParameter {
                 name: "min_length_ratio_density",
@@ -194,22 +220,27 @@ pub fn body_volumes(positions: &[Vec3], support_radius: f32) -> Result<Vec<f32>,
     Ok(springsph_fluid::akinci_volumes(positions, support_radius)?)
 }
 
-/// A body of a coupled simulation: its mass-spring network and how its particles' SPH volumes
-/// are chosen.
+/// A body of a coupled simulation: its mass-spring network, how its particles' SPH volumes
+/// are chosen, and the distance below which its particles touch others (its lattice spacing).
 #[derive(Debug)]
 pub struct CoupledBody {
     /// The body.
     pub body: SoftBody,
     /// Its particles' SPH volumes.
     pub volumes: BodyVolumes,
+    /// Contact distance of its particles (m): two body particles closer than the mean of
+    /// theirs and not joined by a spring push each other apart.
+    pub contact_distance: f32,
 }
 
 impl CoupledBody {
-    /// `body` with Akinci volumes (a thin body with fluid on one side).
-    pub fn akinci(body: SoftBody) -> Self {
+    /// `body` with Akinci volumes (a thin body with fluid on one side) and contact distance
+    /// `spacing` (m).
+    pub fn akinci(body: SoftBody, spacing: f32) -> Self {
         Self {
             body,
             volumes: BodyVolumes::Akinci,
+            contact_distance: spacing,
         }
     }
 }
@@ -247,6 +278,11 @@ pub struct CoupledSimulation {
     /// All bodies' spring adjacency in partner indices (CSR).
     adjacency_offsets: Vec<usize>,
     adjacency: Vec<u32>,
+    /// Every body particle's mass (kg) and contact distance (m).
+    masses: Vec<f32>,
+    contact_distances: Vec<f32>,
+    /// The forces on every body particle this step (N): SPH and contact.
+    forces: Vec<Vec3>,
     time: f64,
     steps: u64,
 }
@@ -262,11 +298,20 @@ impl CoupledSimulation {
         params.validate()?;
         let mut starts = vec![0usize];
         let (mut volumes, mut adjacency_offsets, mut adjacency) = (Vec::new(), vec![0], Vec::new());
+        let (mut masses, mut contact_distances) = (Vec::new(), Vec::new());
         for CoupledBody {
             body,
             volumes: model,
+            contact_distance,
         } in &bodies
         {
+            if !(contact_distance.is_finite() && *contact_distance >= 0.0) {
+                return Err(CouplingError::InvalidParameter {
+                    name: "contact_distance",
+                    value: f64::from(*contact_distance),
+                    rule: "must be finite and >= 0",
+                });
+            }
             let start = *starts.last().unwrap_or(&0);
             let n = body.state().len();
             match *model {
@@ -285,6 +330,8 @@ impl CoupledSimulation {
                     volumes.extend(std::iter::repeat_n(spacing * spacing * spacing, n));
                 }
             }
+            masses.extend_from_slice(body.state().masses());
+            contact_distances.extend(std::iter::repeat_n(*contact_distance, n));
             let springs = body.springs();
             let base = adjacency.len();
             adjacency_offsets.extend(springs.adjacency_offsets()[1..].iter().map(|o| o + base));
@@ -308,6 +355,9 @@ impl CoupledSimulation {
             velocities: Vec::with_capacity(n),
             adjacency_offsets,
             adjacency,
+            masses,
+            contact_distances,
+            forces: Vec::with_capacity(n),
             time: 0.0,
             steps: 0,
         })
@@ -408,6 +458,32 @@ impl CoupledSimulation {
         Ok(())
     }
 
+    /// The smallest distance (m) between two body particles, within one body or of two, that
+    /// no spring joins and that are at least 3 springs apart (no common spring partner), among
+    /// the pairs the last step's search found; infinite when there is none (or before the
+    /// first step). How close contact lets bodies come.
+    pub fn closest_contact(&self) -> f32 {
+        let Some(neighbors) = self.fluid.partner_neighbors() else {
+            return f32::INFINITY;
+        };
+        let (offsets, adjacency) = (&self.adjacency_offsets, &self.adjacency);
+        let partners = |i: usize| &adjacency[offsets[i]..offsets[i + 1]];
+        let two_hops = |i: usize, j: usize| {
+            partners(i)
+                .iter()
+                .any(|&k| partners(k as usize).binary_search(&(j as u32)).is_ok())
+        };
+        let positions: Vec<Vec3> = self
+            .bodies
+            .iter()
+            .flat_map(|b| b.state().positions().iter().copied())
+            .collect();
+        if positions.len() != neighbors.len() {
+            return f32::INFINITY;
+        }
+        closest_pair(&positions, neighbors, two_hops)
+    }
+
     /// Eqs. 8–10 for every body: `L_dens = L_len³` clamped, and the rest densities it gives.
     fn update_thresholds(&mut self) {
         if !self.params.length_ratio_threshold {
@@ -451,11 +527,28 @@ impl CoupledSimulation {
                 bonded: Some((&self.adjacency_offsets, &self.adjacency)),
                 self_interaction: self.params.body_self_pressure,
             })?;
-            let forces = self.fluid.partner_forces();
+            self.forces.clear();
+            self.forces.extend_from_slice(self.fluid.partner_forces());
+            if self.params.body_contact {
+                if let Some(neighbors) = self.fluid.partner_neighbors() {
+                    let c = self.fluid.params().sound_speed;
+                    let input = ContactInput {
+                        positions: &self.positions,
+                        masses: &self.masses,
+                        distances: &self.contact_distances,
+                        neighbors,
+                    };
+                    add_contact_forces(
+                        &input,
+                        self.params.contact_stiffness * c * c,
+                        &mut self.forces,
+                    );
+                }
+            }
             for (k, body) in self.bodies.iter_mut().enumerate() {
                 body.state_mut()
                     .external_forces_mut()
-                    .copy_from_slice(&forces[self.starts[k]..self.starts[k + 1]]);
+                    .copy_from_slice(&self.forces[self.starts[k]..self.starts[k + 1]]);
             }
             for body in &mut self.bodies {
                 body.step(report.dt)?;

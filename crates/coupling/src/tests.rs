@@ -84,7 +84,7 @@ fn coupled(seed: u64, speed: f32, integrator: Integrator, sheets: usize) -> Coup
                 gravity: [0.0; 3],
                 integrator,
             };
-            CoupledBody::akinci(SoftBody::new(state, springs, params).unwrap())
+            CoupledBody::akinci(SoftBody::new(state, springs, params).unwrap(), l0)
         })
         .collect();
     CoupledSimulation::new(fluid, bodies, CouplingParams::default()).unwrap()
@@ -194,4 +194,119 @@ fn a_snapshot_of_another_simulation_is_refused() {
     let mut snapshot = sim.snapshot();
     snapshot.bodies.clear();
     assert!(sim.restore(&snapshot).is_err());
+}
+
+/// Two one-particle bodies (l0 = 5 mm) closing head-on at `speed` each, far from a fluid of
+/// two particles; the smallest distance between them over 0.04 s.
+fn head_on(speed: f32, contact: bool) -> (f32, CoupledSimulation) {
+    let mut params = FluidParams::water(0.02);
+    params.gravity = [0.0; 3];
+    params.time_step = TimeStepPolicy::Fixed { dt: 1e-4 };
+    let mass = sampling::lattice_mass(&params).unwrap();
+    let far = vec![Vec3::splat(1.0), Vec3::splat(1.0) + Vec3::X * 0.02];
+    let fluid = FluidSolver::new(
+        params,
+        FluidState::new(far, mass, 1000.0).unwrap(),
+        Boundary::empty(),
+    )
+    .unwrap();
+    let l0 = 0.005;
+    let one = |x: f32, v: f32| {
+        let mut state = BodyState::new(vec![Vec3::new(x, 0.0, 0.0)], 1e-4).unwrap();
+        state.velocities_mut()[0] = Vec3::new(v, 0.0, 0.0);
+        let springs = Springs::from_pairs(1, &[], vec![], vec![], vec![]).unwrap();
+        let body = SoftBody::new(
+            state,
+            springs,
+            BodyParams {
+                gravity: [0.0; 3],
+                integrator: Integrator::ImplicitEuler,
+            },
+        )
+        .unwrap();
+        CoupledBody::akinci(body, l0)
+    };
+    let coupling = CouplingParams {
+        body_contact: contact,
+        ..CouplingParams::default()
+    };
+    let mut sim =
+        CoupledSimulation::new(fluid, vec![one(0.0, speed), one(0.012, -speed)], coupling).unwrap();
+    let mut closest = f32::INFINITY;
+    for _ in 0..400 {
+        sim.step().unwrap();
+        let (a, b) = (
+            sim.bodies()[0].state().positions()[0],
+            sim.bodies()[1].state().positions()[0],
+        );
+        closest = closest.min((a - b).length());
+    }
+    (closest, sim)
+}
+
+#[test]
+fn bodies_that_no_spring_joins_touch_and_keep_their_momentum() {
+    // Closing at 2 × 0.5 m/s, far below the sound speed: the contact's work from r_c to r_c/2
+    // (7/24 μ c²) stops them before they come within half a spacing.
+    let (closest, sim) = head_on(0.5, true);
+    assert!(closest > 0.5 * 0.005, "came within {closest} m");
+    let v = |k: usize| sim.bodies()[k].state().velocities()[0].x;
+    // Equal masses, equal and opposite forces: they bounce back with opposite velocities.
+    assert!(v(0) < 0.0 && v(1) > 0.0, "{} {}", v(0), v(1));
+    assert!((v(0) + v(1)).abs() < 1e-6 * v(1).abs().max(1.0));
+    // Of two bodies without springs every pair counts: the closest is their distance (from
+    // the last step's lists, which hold them: they are within the support radius).
+    let (a, b) = (
+        sim.bodies()[0].state().positions()[0],
+        sim.bodies()[1].state().positions()[0],
+    );
+    assert_eq!(sim.closest_contact(), (a - b).length());
+    // Without contact they pass through each other.
+    let (closest, _) = head_on(0.5, false);
+    assert!(
+        closest < 0.05 * 0.005,
+        "without contact they stayed {closest} m apart"
+    );
+}
+
+#[test]
+fn spring_partners_never_touch_however_close() {
+    // A compressed spring pair: the spring-aware search keeps them out of each other's
+    // contact lists, so only the spring acts (Fig. 1).
+    let mut params = FluidParams::water(0.02);
+    params.gravity = [0.0; 3];
+    params.time_step = TimeStepPolicy::Fixed { dt: 1e-4 };
+    let mass = sampling::lattice_mass(&params).unwrap();
+    let far = vec![Vec3::splat(1.0), Vec3::splat(1.0) + Vec3::X * 0.02];
+    let fluid = FluidSolver::new(
+        params,
+        FluidState::new(far, mass, 1000.0).unwrap(),
+        Boundary::empty(),
+    )
+    .unwrap();
+    let state = BodyState::new(vec![Vec3::ZERO, Vec3::new(0.001, 0.0, 0.0)], 1e-4).unwrap();
+    let springs = Springs::by_radius(state.positions(), 0.0015, 0.0, 0.0).unwrap();
+    let body = SoftBody::new(
+        state,
+        springs,
+        BodyParams {
+            gravity: [0.0; 3],
+            integrator: Integrator::ImplicitEuler,
+        },
+    )
+    .unwrap();
+    let mut sim = CoupledSimulation::new(
+        fluid,
+        vec![CoupledBody::akinci(body, 0.005)],
+        CouplingParams::default(),
+    )
+    .unwrap();
+    sim.step().unwrap();
+    // Zero-stiffness springs and no contact between the partners: nothing moves them.
+    assert!(sim.bodies()[0]
+        .state()
+        .velocities()
+        .iter()
+        .all(|v| *v == Vec3::ZERO));
+    assert_eq!(sim.closest_contact(), f32::INFINITY);
 }

@@ -79,7 +79,11 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
                 spacing: settings.spacing,
             },
         };
-        coupled_bodies.push(CoupledBody { body, volumes });
+        coupled_bodies.push(CoupledBody {
+            body,
+            volumes,
+            contact_distance: settings.spacing,
+        });
         layouts.push(layout);
         pulses.push(pulse);
     }
@@ -162,6 +166,8 @@ fn coupling(scene: &Scene) -> CouplingParams {
         min_length_ratio_density: scene.coupling.min_length_ratio_density,
         max_length_ratio_density: scene.coupling.max_length_ratio_density,
         body_rest_density: scene.fluid.rest_density,
+        body_contact: scene.coupling.body_contact,
+        contact_stiffness: scene.coupling.contact_stiffness,
         ..CouplingParams::default()
     }
 }

@@ -5,6 +5,7 @@ use crate::model::Scene;
 
 /// Each built-in scene's name and TOML text.
 const BUILTIN: &[(&str, &str)] = &[
+    ("body-pile", include_str!("../../../scenes/body-pile.toml")),
     ("box-drop", include_str!("../../../scenes/box-drop.toml")),
     (
         "box-drop-iisph",

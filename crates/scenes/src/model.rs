@@ -19,6 +19,8 @@ pub enum SceneKind {
     FallingBox,
     /// The paper's Figs. 4–5: a pulsing bell swims.
     Jellyfish,
+    /// Soft boxes piled up in water: contact between bodies.
+    BodyPile,
     /// Reference scene for comparing speed with other SPH codes: a 27,000-particle block dropped
     /// into a closed box at a fixed time step (fluid metrics only).
     BoxDrop,
@@ -144,6 +146,21 @@ pub struct CouplingSettings {
     pub min_length_ratio_density: f32,
     /// Upper clamp of L_dens.
     pub max_length_ratio_density: f32,
+    /// Contact between body particles that no spring joins, within a body and between
+    /// bodies (the spring-aware search decides which pairs may touch).
+    #[serde(default = "default_body_contact")]
+    pub body_contact: bool,
+    /// Strength of that contact (dimensionless; see `springsph_coupling::CouplingParams`).
+    #[serde(default = "default_contact_stiffness")]
+    pub contact_stiffness: f32,
+}
+
+fn default_body_contact() -> bool {
+    true
+}
+
+fn default_contact_stiffness() -> f32 {
+    1.0
 }
 
 impl Default for CouplingSettings {
@@ -153,6 +170,8 @@ impl Default for CouplingSettings {
             length_ratio_threshold: true,
             min_length_ratio_density: 0.125,
             max_length_ratio_density: 1.0,
+            body_contact: true,
+            contact_stiffness: 1.0,
         }
     }
 }

@@ -307,6 +307,10 @@ fn validate_coupling(coupling: &CouplingSettings) -> Result<(), SceneError> {
         "coupling.max_length_ratio_density",
         f64::from(coupling.max_length_ratio_density),
     )?;
+    non_negative(
+        "coupling.contact_stiffness",
+        f64::from(coupling.contact_stiffness),
+    )?;
     if coupling.min_length_ratio_density > coupling.max_length_ratio_density {
         return Err(invalid(
             "coupling.min_length_ratio_density",

@@ -95,3 +95,41 @@ fn a_body_table_of_the_old_format_says_how_to_write_it_now() {
         .to_string();
     assert!(wrong.contains("bodies.1.stiffness"), "{wrong}");
 }
+
+/// `body-pile` for 0.4 s (the boxes have sunk and piled up on the floor by 0.3 s), frames off.
+fn pile(contact: bool) -> springsph_scenes::Summary {
+    let scene = builtin("body-pile")
+        .unwrap()
+        .with_override("duration=0.4")
+        .unwrap()
+        .with_override(&format!("coupling.body_contact={contact}"))
+        .unwrap();
+    run(&scene, &RunOptions::default(), &mut [])
+        .unwrap()
+        .summary
+}
+
+#[test]
+fn piled_boxes_keep_apart_with_contact_and_pass_into_each_other_without() {
+    // The contact stops particles closing at up to half the sound speed before they come
+    // within half their spacing (crates/coupling/src/contact.rs); the boxes land at well
+    // under 1 m/s. The bound, 0.4 l0, leaves room for the frames' sampling.
+    let with = pile(true);
+    let body = with.metrics.body.as_ref().unwrap();
+    assert_eq!(body.bodies, 3);
+    let l0 = body.body_spacing_m;
+    assert!(
+        body.min_contact_distance_m >= 0.4 * l0,
+        "with contact two boxes came within {} m (l0 = {l0} m)",
+        body.min_contact_distance_m
+    );
+    assert_eq!(body.max_penetrated_fluid_particles, 0);
+    // Without contact nothing keeps one box's particles from another's: they interpenetrate.
+    let without = pile(false);
+    let body = without.metrics.body.as_ref().unwrap();
+    assert!(
+        body.min_contact_distance_m < 0.2 * l0,
+        "without contact the boxes still kept {} m apart",
+        body.min_contact_distance_m
+    );
+}

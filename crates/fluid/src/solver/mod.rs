@@ -34,7 +34,7 @@ use crate::timing::{Lap, PhaseTimes};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use springsph_kernels::{Poly6, SmoothingKernel, Spiky, Viscosity};
-use springsph_neighbors::{NeighborSearch, PairFilter};
+use springsph_neighbors::{NeighborList, NeighborSearch, PairFilter};
 
 /// Whole-fluid diagnostics, reduced in `f64` over fixed chunks (thread-count independent).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -193,6 +193,14 @@ impl FluidSolver {
     /// Pressures (Pa) of the partner particles from the last step.
     pub fn partner_pressures(&self) -> &[f32] {
         self.partners.as_ref().map_or(&[], |p| &p.pressures)
+    }
+
+    /// The partner particles' neighbours among themselves from the last step's search, the
+    /// pair filter's pairs (spring partners) excluded; `None` without partners or before the
+    /// first step.
+    pub fn partner_neighbors(&self) -> Option<&NeighborList> {
+        let partner = self.partners.as_ref()?;
+        self.search.neighbors(partner.set, partner.set).ok()
     }
 
     /// SPH forces (N) on the partner particles from the last step: pressure and viscosity from

@@ -19,6 +19,7 @@ pub struct BodyMetrics {
     max_stretch: f32,
     min_l_dens: f32,
     max_l_dens: f32,
+    min_contact: f32,
 }
 
 /// The bodies over the run (`summary.json`).
@@ -39,6 +40,14 @@ pub struct BodyReport {
     pub max_length_ratio_density: f32,
     /// Whether the length-ratio threshold was on.
     pub length_ratio_threshold: bool,
+    /// The smallest distance over the output frames between two body particles (of one body
+    /// or of two) that no spring joins and that are at least 3 springs apart
+    /// (`CoupledSimulation::closest_contact`); `null` when no such pair ever came within the
+    /// support radius (m).
+    pub min_contact_distance_m: f32,
+    /// The bodies' particle spacing l0, the smallest where they differ (m): contact keeps
+    /// particles about this far apart.
+    pub body_spacing_m: f32,
 }
 
 impl BodyMetrics {
@@ -67,6 +76,7 @@ impl BodyMetrics {
             max_stretch: 1.0,
             min_l_dens: 1.0,
             max_l_dens: 1.0,
+            min_contact: f32::INFINITY,
         }
     }
 
@@ -151,10 +161,13 @@ impl Metric for BodyMetrics {
             self.min_l_dens = self.min_l_dens.min(lo);
             self.max_l_dens = self.max_l_dens.max(hi);
         }
+        let contact = sim.coupled().closest_contact();
+        self.min_contact = self.min_contact.min(contact);
         row.extend([
             ("penetrated_fluid_particles", penetrated as f64),
             ("max_body_stretch", f64::from(stretch)),
             ("min_length_ratio_density", f64::from(lo)),
+            ("contact_distance_m", f64::from(contact)),
         ]);
     }
 
@@ -176,6 +189,13 @@ impl Metric for BodyMetrics {
             min_length_ratio_density: self.min_l_dens,
             max_length_ratio_density: self.max_l_dens,
             length_ratio_threshold: sim.coupled().params().length_ratio_threshold,
+            min_contact_distance_m: self.min_contact,
+            body_spacing_m: sim
+                .setup()
+                .body_spacings
+                .iter()
+                .copied()
+                .fold(f32::INFINITY, f32::min),
         }
     }
 }
