@@ -196,20 +196,22 @@ fn a_snapshot_of_another_simulation_is_refused() {
     assert!(sim.restore(&snapshot).is_err());
 }
 
-/// Two one-particle bodies (l0 = 5 mm) closing head-on at `speed` each, far from a fluid of
-/// two particles; the smallest distance between them over 0.04 s.
-fn head_on(speed: f32, contact: bool) -> (f32, CoupledSimulation) {
+/// Two fluid particles a metre from the bodies of the contact tests, without gravity, at a
+/// fixed step of 0.1 ms: the bodies' partner set needs a fluid, which must not touch them.
+fn far_fluid() -> FluidSolver {
     let mut params = FluidParams::water(0.02);
     params.gravity = [0.0; 3];
     params.time_step = TimeStepPolicy::Fixed { dt: 1e-4 };
     let mass = sampling::lattice_mass(&params).unwrap();
     let far = vec![Vec3::splat(1.0), Vec3::splat(1.0) + Vec3::X * 0.02];
-    let fluid = FluidSolver::new(
-        params,
-        FluidState::new(far, mass, 1000.0).unwrap(),
-        Boundary::empty(),
-    )
-    .unwrap();
+    let state = FluidState::new(far, mass, 1000.0).unwrap();
+    FluidSolver::new(params, state, Boundary::empty()).unwrap()
+}
+
+/// Two one-particle bodies (l0 = 5 mm) closing head-on at `speed` each, far from a fluid of
+/// two particles; the smallest distance between them over 0.04 s.
+fn head_on(speed: f32, contact: bool) -> (f32, CoupledSimulation) {
+    let fluid = far_fluid();
     let l0 = 0.005;
     let one = |x: f32, v: f32| {
         let mut state = BodyState::new(vec![Vec3::new(x, 0.0, 0.0)], 1e-4).unwrap();
@@ -273,17 +275,7 @@ fn bodies_that_no_spring_joins_touch_and_keep_their_momentum() {
 fn spring_partners_never_touch_however_close() {
     // A compressed spring pair: the spring-aware search keeps them out of each other's
     // contact lists, so only the spring acts (Fig. 1).
-    let mut params = FluidParams::water(0.02);
-    params.gravity = [0.0; 3];
-    params.time_step = TimeStepPolicy::Fixed { dt: 1e-4 };
-    let mass = sampling::lattice_mass(&params).unwrap();
-    let far = vec![Vec3::splat(1.0), Vec3::splat(1.0) + Vec3::X * 0.02];
-    let fluid = FluidSolver::new(
-        params,
-        FluidState::new(far, mass, 1000.0).unwrap(),
-        Boundary::empty(),
-    )
-    .unwrap();
+    let fluid = far_fluid();
     let state = BodyState::new(vec![Vec3::ZERO, Vec3::new(0.001, 0.0, 0.0)], 1e-4).unwrap();
     let springs = Springs::by_radius(state.positions(), 0.0015, 0.0, 0.0).unwrap();
     let body = SoftBody::new(
