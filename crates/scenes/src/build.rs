@@ -2,6 +2,7 @@
 //! wall particles, the body with its springs and fixed particles, the coupling.
 
 use crate::actuation::Pulse;
+use crate::emitter::Emitter;
 use crate::error::SceneError;
 use crate::model::{
     BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles, Scene, SceneKind,
@@ -92,12 +93,16 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
     coupled
         .fluid_mut()
         .set_velocity_damping(if settling { scene.settle_damping } else { 0.0 })?;
+    let emitters: Vec<Emitter> = scene.emitters.iter().map(|e| Emitter::new(e, d)).collect();
     Ok(Simulation {
         coupled,
         layouts,
         pulses,
         setup,
         settling,
+        poured: vec![0; emitters.len()],
+        emitters,
+        pour: (Vec::new(), Vec::new()),
     })
 }
 

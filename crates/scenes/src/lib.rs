@@ -54,6 +54,7 @@
 mod actuation;
 mod build;
 mod builtin;
+mod emitter;
 mod error;
 pub mod experiments;
 pub mod metrics;
@@ -71,11 +72,12 @@ mod variants;
 pub use actuation::Pulse;
 pub use build::build;
 pub use builtin::{builtin, builtin_names, builtin_text};
+pub use emitter::Emitter;
 pub use error::SceneError;
 pub use model::{
     BlockSettings, BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, ColorBy,
-    CouplingSettings, FixedParticles, OutputSettings, PulseSettings, RenderSettings, Scene,
-    SceneKind, TankSettings,
+    CouplingSettings, EmitterSettings, FixedParticles, OutputSettings, PulseSettings,
+    RenderSettings, Scene, SceneKind, TankSettings,
 };
 pub use points::centroid;
 pub use runner::{resume, run, Finished, RunOptions};

@@ -234,6 +234,27 @@ pub struct BlockSettings {
     pub max: [f32; 3],
 }
 
+/// A nozzle that pours fluid into the scene: from `start` to `stop` it adds, every
+/// `particle_spacing / speed` seconds, one layer of fluid particles on a square lattice at the
+/// fluid's spacing over a disc of radius `radius` about `position`, across `direction`, all
+/// moving at `speed` along `direction`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmitterSettings {
+    /// Centre of the nozzle's outlet (m).
+    pub position: [f32; 3],
+    /// Direction of the jet (any length but zero).
+    pub direction: [f32; 3],
+    /// Speed of the emitted fluid (m/s).
+    pub speed: f32,
+    /// Radius of the nozzle (m).
+    pub radius: f32,
+    /// When pouring starts (s).
+    pub start: f64,
+    /// When it stops (s).
+    pub stop: f64,
+}
+
 /// A complete scene. Every field is a parameter that `--set` can change.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -261,6 +282,9 @@ pub struct Scene {
     /// The bodies (`[[bodies]]` tables), each a mass-spring network of its own.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub bodies: Vec<BodySettings>,
+    /// Nozzles that pour fluid in (`[[emitters]]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub emitters: Vec<EmitterSettings>,
     /// Coupling switches (used when there are bodies).
     #[serde(default)]
     pub coupling: CouplingSettings,

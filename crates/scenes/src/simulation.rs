@@ -2,6 +2,7 @@
 //! phase, the body's actuation) and the quantities its metrics and outputs need.
 
 use crate::actuation::Pulse;
+use crate::emitter::Emitter;
 use glam::Vec3;
 use springsph_coupling::{CoupledSimulation, CoupledSnapshot, CouplingError};
 use springsph_fluid::FluidSolver;
@@ -61,6 +62,11 @@ pub struct Simulation {
     pub(crate) pulses: Vec<Option<Pulse>>,
     pub(crate) setup: Setup,
     pub(crate) settling: bool,
+    pub(crate) emitters: Vec<Emitter>,
+    /// Layers each emitter has poured.
+    pub(crate) poured: Vec<u64>,
+    /// Scratch for the particles poured in a step.
+    pub(crate) pour: (Vec<Vec3>, Vec<Vec3>),
 }
 
 /// What carries a [`Simulation`] from one step to the next, for checkpoints and for falling
@@ -71,6 +77,9 @@ pub struct SimulationSnapshot {
     pub coupled: CoupledSnapshot,
     /// Whether the settling phase is still on.
     pub settling: bool,
+    /// Layers each emitter has poured.
+    #[serde(default)]
+    pub poured: Vec<u64>,
 }
 
 impl Simulation {
@@ -120,6 +129,7 @@ impl Simulation {
             self.settling = false;
             self.coupled.fluid_mut().set_velocity_damping(0.0)?;
         }
+        self.pour_due(time)?;
         for (pulse, body) in self.pulses.iter().zip(self.coupled.bodies_mut()) {
             if let Some(pulse) = pulse {
                 pulse.apply(
@@ -129,6 +139,23 @@ impl Simulation {
             }
         }
         self.coupled.step()
+    }
+
+    /// Adds the fluid layers the emitters owe at `time`.
+    fn pour_due(&mut self, time: f64) -> Result<(), CouplingError> {
+        let (positions, velocities) = &mut self.pour;
+        positions.clear();
+        velocities.clear();
+        for (emitter, poured) in self.emitters.iter().zip(&mut self.poured) {
+            emitter.due(time, *poured, positions, velocities);
+            *poured = (*poured).max(emitter.layers_by(time));
+        }
+        if !positions.is_empty() {
+            self.coupled
+                .fluid_mut()
+                .add_particles(positions, velocities)?;
+        }
+        Ok(())
     }
 
     /// Largest `|r|/r0` over each particle's springs (1 without springs), for every body
@@ -149,6 +176,7 @@ impl Simulation {
     pub fn snapshot_into(&self, snapshot: &mut SimulationSnapshot) {
         self.coupled.snapshot_into(&mut snapshot.coupled);
         snapshot.settling = self.settling;
+        snapshot.poured.clone_from(&self.poured);
     }
 
     /// A new [`SimulationSnapshot`].
@@ -156,6 +184,7 @@ impl Simulation {
         SimulationSnapshot {
             coupled: self.coupled.snapshot(),
             settling: self.settling,
+            poured: self.poured.clone(),
         }
     }
 
@@ -163,6 +192,9 @@ impl Simulation {
     pub fn restore(&mut self, snapshot: &SimulationSnapshot) -> Result<(), CouplingError> {
         self.coupled.restore(&snapshot.coupled)?;
         self.settling = snapshot.settling;
+        if snapshot.poured.len() == self.poured.len() {
+            self.poured.clone_from(&snapshot.poured);
+        }
         Ok(())
     }
 }

@@ -5,7 +5,7 @@
 
 use crate::error::SceneError;
 use crate::model::{
-    BodySettings, BodyShape, CouplingSettings, RenderSettings, Scene, TankSettings,
+    BodySettings, BodyShape, CouplingSettings, EmitterSettings, RenderSettings, Scene, TankSettings,
 };
 use glam::Vec3;
 use springsph_fluid::{FluidError, TimeStepPolicy};
@@ -108,6 +108,9 @@ impl Scene {
         let mut total = validate_tank_and_water(self)?;
         for (k, body) in self.bodies.iter().enumerate() {
             total += validate_body(body, &self.tank, &format!("bodies.{k}"))?;
+        }
+        for (k, emitter) in self.emitters.iter().enumerate() {
+            total += validate_emitter(emitter, &self.tank, d, &format!("emitters.{k}"))?;
         }
         validate_coupling(&self.coupling)?;
         if total > MAX_PARTICLES as f64 {
@@ -295,6 +298,42 @@ fn body_extent(
             Ok((lo, hi, 2.0 * std::f64::consts::PI * r * r))
         }
     }
+}
+
+/// The emitter at scene key `key`: inside the tank, pouring somewhere at a positive speed for
+/// a positive time; returns about how many particles it pours.
+fn validate_emitter(
+    e: &EmitterSettings,
+    tank: &TankSettings,
+    d: f32,
+    key: &str,
+) -> Result<f64, SceneError> {
+    let k = |name: &str| format!("{key}.{name}");
+    finite3(&k("position"), e.position)?;
+    if !inside(e.position, e.position, tank.min, tank.max) {
+        return Err(invalid(
+            &k("position"),
+            format!("{:?}", e.position),
+            &format!("must lie inside the tank {:?}..{:?}", tank.min, tank.max),
+        ));
+    }
+    finite3(&k("direction"), e.direction)?;
+    if Vec3::from_array(e.direction).length() == 0.0 {
+        return Err(invalid(&k("direction"), "[0, 0, 0]", "must not be zero"));
+    }
+    positive(&k("speed"), f64::from(e.speed))?;
+    positive(&k("radius"), f64::from(e.radius))?;
+    non_negative(&k("start"), e.start)?;
+    if !(e.stop.is_finite() && e.stop > e.start) {
+        return Err(invalid(
+            &k("stop"),
+            e.stop,
+            "must be finite and after start",
+        ));
+    }
+    let (d, r) = (f64::from(d), f64::from(e.radius));
+    let layer = std::f64::consts::PI * (r / d + 1.0).powi(2);
+    Ok(layer * ((e.stop - e.start) * f64::from(e.speed) / d + 1.0))
 }
 
 /// The clamps of the length-ratio density.

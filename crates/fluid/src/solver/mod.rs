@@ -209,6 +209,56 @@ impl FluidSolver {
         self.partners.as_ref().map_or(&[], |p| &p.forces)
     }
 
+    /// Adds fluid particles at `positions` with `velocities`, of the lattice mass at the
+    /// solver's spacing and its rest density, with the next free ids (`len..len + k`, so the
+    /// ids stay a permutation of `0..n`). The arrays grow as `Vec`s do, by doubling, not at
+    /// every call. Densities and pressures are computed by the next step.
+    pub fn add_particles(
+        &mut self,
+        positions: &[Vec3],
+        velocities: &[Vec3],
+    ) -> Result<std::ops::Range<u32>, FluidError> {
+        if positions.len() != velocities.len() {
+            return Err(FluidError::LengthMismatch {
+                name: "velocities",
+                expected: positions.len(),
+                found: velocities.len(),
+            });
+        }
+        if let Some(k) = positions
+            .iter()
+            .chain(velocities)
+            .position(|v| !v.is_finite())
+        {
+            return Err(FluidError::InvalidParameter {
+                name: "added particle",
+                value: k as f64,
+                rule: "positions and velocities must be finite",
+            });
+        }
+        let n = self.state.len();
+        let end = n + positions.len();
+        if end > u32::MAX as usize {
+            return Err(FluidError::LengthMismatch {
+                name: "positions",
+                expected: u32::MAX as usize,
+                found: end,
+            });
+        }
+        let mass = crate::sampling::lattice_mass(&self.params)?;
+        let rest = self.params.rest_density;
+        let s = &mut self.state;
+        s.positions.extend_from_slice(positions);
+        s.velocities.extend_from_slice(velocities);
+        s.masses.resize(end, mass);
+        s.rest_densities.resize(end, rest);
+        s.densities.resize(end, rest);
+        s.pressures.resize(end, 0.0);
+        s.accelerations.resize(end, Vec3::ZERO);
+        s.ids.extend(n as u32..end as u32);
+        Ok(n as u32..end as u32)
+    }
+
     /// Sets a uniform velocity damping `γ` (1/s, ≥ 0): each step multiplies velocities by
     /// `1/(1 + γ dt)`. A settling aid for preparing resting states (0 turns it off; it is off
     /// by default and costs nothing then beyond one multiply).
@@ -360,7 +410,9 @@ impl FluidSolver {
     /// the following steps are bit-identical to those the snapshotted solver would have
     /// taken with the same thread count. Fails, changing nothing, if the snapshot does not fit.
     pub fn restore(&mut self, snapshot: &FluidSnapshot) -> Result<(), FluidError> {
-        let n = self.state.len();
+        // Particles may have been added since the snapshot, or before it (an emitter): the
+        // state takes the snapshot's count.
+        let n = snapshot.positions.len();
         let lengths = [
             ("positions", snapshot.positions.len()),
             ("velocities", snapshot.velocities.len()),
@@ -399,6 +451,14 @@ impl FluidSolver {
             });
         }
         let s = &mut self.state;
+        s.positions.resize(n, Vec3::ZERO);
+        s.velocities.resize(n, Vec3::ZERO);
+        s.masses.resize(n, 0.0);
+        s.rest_densities.resize(n, 0.0);
+        s.ids.resize(n, 0);
+        s.densities.resize(n, self.params.rest_density);
+        s.pressures.resize(n, 0.0);
+        s.accelerations.resize(n, Vec3::ZERO);
         s.positions.copy_from_slice(&snapshot.positions);
         s.velocities.copy_from_slice(&snapshot.velocities);
         s.masses.copy_from_slice(&snapshot.masses);
