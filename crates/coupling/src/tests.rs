@@ -302,3 +302,53 @@ fn spring_partners_never_touch_however_close() {
         .all(|v| *v == Vec3::ZERO));
     assert_eq!(sim.closest_contact(), f32::INFINITY);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(8))]
+
+    #[test]
+    fn contact_between_bodies_keeps_the_momentum(
+        seed in any::<u64>(), speed in 0.05f32..0.5, gap in 0.5f32..0.95, implicit in any::<bool>(),
+    ) {
+        // Two 7 × 7 sheets `gap` spacings apart (within each other's contact distance),
+        // random velocities, a fluid a metre away: only springs and contact act.
+        let l0 = 0.005;
+        let integrator = if implicit {
+            Integrator::ImplicitEuler
+        } else {
+            Integrator::SymplecticEuler { max_substeps: 100_000 }
+        };
+        let mut s = seed | 1;
+        let mut rand = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+        };
+        let bodies = [0.0f32, gap * l0]
+            .iter()
+            .map(|&y| {
+                let sheet = shapes::sheet(Vec3::new(0.0, y, 0.0), 7, 7, 1, l0).unwrap();
+                let mut state = BodyState::new(sheet, shapes::particle_mass(1.1, l0).unwrap()).unwrap();
+                for v in state.velocities_mut() {
+                    *v = Vec3::new(rand(), rand(), rand()) * speed;
+                }
+                let springs = Springs::by_radius(state.positions(), 2.1 * l0, 30.0, 10.0).unwrap();
+                let params = BodyParams { gravity: [0.0; 3], integrator };
+                CoupledBody::akinci(SoftBody::new(state, springs, params).unwrap(), l0)
+            })
+            .collect();
+        let mut sim = CoupledSimulation::new(far_fluid(), bodies, CouplingParams::default()).unwrap();
+        let (p0, mut scale) = total_momentum(&sim);
+        let mut closest = f32::INFINITY;
+        for _ in 0..100 {
+            sim.step().unwrap();
+            scale = scale.max(total_momentum(&sim).1);
+            closest = closest.min(sim.closest_contact());
+        }
+        // They were in contact: some pair came within a spacing.
+        prop_assert!(closest < l0, "closest {closest}");
+        let drift = (total_momentum(&sim).0 - p0).length() / scale;
+        prop_assert!(drift <= 1e-5, "momentum drift {drift} with contact");
+    }
+}
