@@ -6,14 +6,19 @@ use proptest::prelude::*;
 use springsph_fluid::{sampling, Boundary, FluidParams, FluidState, TimeStepPolicy};
 use springsph_softbody::{shapes, BodyParams, BodyState, Integrator};
 
-fn lattice(side: usize, l0: f32, seed: u64, jitter: f32) -> Vec<Vec3> {
-    let mut s = seed | 1;
-    let mut rand = move || {
+/// A fixed-seed xorshift generator of numbers in [−0.5, 0.5).
+fn uniform(seed: u64) -> impl FnMut() -> f32 {
+    let mut s = seed;
+    move || {
         s ^= s << 13;
         s ^= s >> 7;
         s ^= s << 17;
         (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
-    };
+    }
+}
+
+fn lattice(side: usize, l0: f32, seed: u64, jitter: f32) -> Vec<Vec3> {
+    let mut rand = uniform(seed | 1);
     let mut points = shapes::box_lattice(Vec3::ZERO, side, side, side, l0).unwrap();
     for p in &mut points {
         *p += Vec3::new(rand(), rand(), rand()) * jitter * l0;
@@ -60,13 +65,7 @@ fn coupled(seed: u64, speed: f32, integrator: Integrator, sheets: usize) -> Coup
     let mass = sampling::lattice_mass(&fparams).unwrap();
     let blob = lattice(4, d, seed, 0.2);
     let mut fluid_state = FluidState::new(blob, mass, 1000.0).unwrap();
-    let mut s = seed.wrapping_mul(31) | 1;
-    let mut rand = move || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
-    };
+    let mut rand = uniform(seed.wrapping_mul(31) | 1);
     for v in fluid_state.velocities_mut() {
         *v = Vec3::new(rand(), rand(), rand()) * speed;
     }
@@ -318,13 +317,7 @@ proptest! {
         } else {
             Integrator::SymplecticEuler { max_substeps: 100_000 }
         };
-        let mut s = seed | 1;
-        let mut rand = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
-        };
+        let mut rand = uniform(seed | 1);
         let bodies = [0.0f32, gap * l0]
             .iter()
             .map(|&y| {
