@@ -27,6 +27,10 @@ impl OutputFolder {
     pub fn metrics(&self) -> PathBuf {
         self.root.join("metrics.csv")
     }
+    /// `probes.csv`: a row per probe sample (`t_s`, then a column per probe).
+    pub fn probes(&self) -> PathBuf {
+        self.root.join("probes.csv")
+    }
     /// `checkpoint.bin`: the latest checkpoint of an unfinished run.
     pub fn checkpoint(&self) -> PathBuf {
         self.root.join("checkpoint.bin")
@@ -114,7 +118,7 @@ impl OutputFolder {
                         std::fs::remove_dir_all(&old).map_err(|e| OutputError::io(&old, e))?;
                     }
                 }
-                for old in [self.checkpoint(), self.summary()] {
+                for old in [self.checkpoint(), self.summary(), self.probes()] {
                     if old.exists() {
                         std::fs::remove_file(&old).map_err(|e| OutputError::io(&old, e))?;
                     }

@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 
 /// Writes a run into an [`OutputFolder`]: `walls.vtu` and a fluid (and body) frame per output
 /// frame when `output.frames` is on (binary PLY beside them with `output.ply`), checkpoints,
-/// the last good state after a blow-up, and at the end `metrics.csv`, `frames.pvd`,
-/// `body.pvd` and `summary.json`.
+/// the last good state after a blow-up, and at the end `metrics.csv`, `probes.csv` (with
+/// probes), `frames.pvd`, `body.pvd` and `summary.json`.
 #[derive(Debug)]
 pub struct FolderSink {
     folder: OutputFolder,
@@ -198,6 +198,9 @@ impl RunSink for FolderSink {
             &self.folder.metrics(),
             to_csv(&run.record.metrics).as_bytes(),
         )?;
+        if let Some(probes) = run.record.scene_metrics.probes() {
+            write_bytes(&self.folder.probes(), to_csv(&probes.table()).as_bytes())?;
+        }
         if run.scene.output.frames {
             self.write_series(run)?;
         }

@@ -21,6 +21,7 @@
 
 pub mod labels;
 pub mod plots;
+pub mod probe_plots;
 pub mod render;
 mod side_by_side;
 mod sink;

@@ -3,6 +3,7 @@
 
 use crate::labels::labelled_contact_sheet;
 use crate::plots::plot_runs;
+use crate::probe_plots::plot_probes;
 use crate::render::{picture, save};
 use image::RgbImage;
 use springsph_io::{remove_partials, OutputError, OutputFolder};
@@ -10,7 +11,7 @@ use springsph_scenes::{Frame, RenderSettings, RunSink, RunView, SinkError, Summa
 
 /// Draws a run into an [`OutputFolder`]: `renders/render_NNNNN.png` at `output.render.pictures`
 /// frames spread evenly from the first to the last, `contact_sheet.png` of them, and
-/// `plots/*.png` and `.svg` of the metrics.
+/// `plots/*.png` and `.svg` of the metrics (and of the probes, if any).
 #[derive(Debug)]
 pub struct PictureSink {
     folder: OutputFolder,
@@ -96,6 +97,9 @@ impl RunSink for PictureSink {
             &[(String::new(), run.record.metrics.clone())],
             &self.folder.plots_dir(),
         )?;
+        if let Some(probes) = run.record.scene_metrics.probes() {
+            plot_probes(probes, &self.folder.plots_dir())?;
+        }
         Ok(())
     }
 }

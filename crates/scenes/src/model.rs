@@ -234,6 +234,46 @@ pub struct OutputSettings {
     /// PNG pictures of the run (`renders/*.png` and `contact_sheet.png`), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub render: Option<RenderSettings>,
+    /// Probe samples per simulated second (`probes.csv`; see `[[probes]]`).
+    #[serde(default = "default_probe_rate")]
+    pub probe_rate: f64,
+}
+
+fn default_probe_rate() -> f64 {
+    1000.0
+}
+
+/// A water-height gauge: the vertical line at `(x, z)` (m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeightGauge {
+    /// x of the line (m).
+    pub x: f32,
+    /// z of the line (m).
+    pub z: f32,
+}
+
+/// A pressure sensor at a point (m), normally on a wall's or an obstacle's face.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PressureSensor {
+    /// Where it measures (m).
+    pub position: [f32; 3],
+}
+
+/// A probe (`[[probes]]`): a named gauge sampled `output.probe_rate` times per simulated
+/// second into `probes.csv`. Exactly one of `height` and `pressure`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSettings {
+    /// Its column in `probes.csv`.
+    pub name: String,
+    /// A water-height gauge (m above the tank floor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<HeightGauge>,
+    /// A pressure sensor (Pa).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<PressureSensor>,
 }
 
 /// A closed (or open-topped) box tank of wall particles around `[min, max]` (m).
@@ -332,6 +372,9 @@ pub struct Scene {
     /// Coupling switches (used when there are bodies).
     #[serde(default)]
     pub coupling: CouplingSettings,
+    /// Gauges that measure water height and pressure (`[[probes]]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub probes: Vec<ProbeSettings>,
 }
 
 /// What colours the particles in pictures.

@@ -114,6 +114,7 @@ impl Scene {
             total += validate_emitter(emitter, &self.tank, d, &format!("emitters.{k}"))?;
         }
         validate_coupling(&self.coupling)?;
+        validate_probes(self)?;
         if total > MAX_PARTICLES as f64 {
             return Err(invalid(
                 "fluid.particle_spacing",
@@ -125,6 +126,66 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// The probes: unique names that suit a CSV header, one kind each, inside the tank.
+fn validate_probes(scene: &Scene) -> Result<(), SceneError> {
+    positive("output.probe_rate", scene.output.probe_rate)?;
+    let (lo, hi) = (scene.tank.min, scene.tank.max);
+    for (k, probe) in scene.probes.iter().enumerate() {
+        let key = format!("probes.{k}");
+        let name = &probe.name;
+        let plain = |c: char| c.is_ascii_alphanumeric() || "_-.".contains(c);
+        if name.is_empty() || !name.chars().all(plain) || name == "t_s" {
+            return Err(invalid(
+                &format!("{key}.name"),
+                format!("{name:?}"),
+                "must be letters, digits, '_', '-' or '.' (a column of probes.csv), not \"t_s\"",
+            ));
+        }
+        if scene.probes[..k].iter().any(|other| &other.name == name) {
+            return Err(invalid(
+                &format!("{key}.name"),
+                format!("{name:?}"),
+                "must differ from every other probe's name",
+            ));
+        }
+        match (probe.height, probe.pressure) {
+            (Some(h), None) => {
+                let within = |v: f32, a: f32, b: f32| v.is_finite() && v >= a && v <= b;
+                if !(within(h.x, lo[0], hi[0]) && within(h.z, lo[2], hi[2])) {
+                    return Err(invalid(
+                        &format!("{key}.height"),
+                        format!("{{ x = {}, z = {} }}", h.x, h.z),
+                        &format!(
+                            "must lie inside the tank: x in [{}, {}], z in [{}, {}]",
+                            lo[0], hi[0], lo[2], hi[2]
+                        ),
+                    ));
+                }
+            }
+            (None, Some(p)) => {
+                finite3(&format!("{key}.pressure.position"), p.position)?;
+                if !inside(p.position, p.position, lo, hi) {
+                    return Err(invalid(
+                        &format!("{key}.pressure.position"),
+                        format!("{:?}", p.position),
+                        &format!(
+                            "must lie inside the tank {lo:?}..{hi:?} (its faces included, where wall sensors sit)"
+                        ),
+                    ));
+                }
+            }
+            _ => {
+                return Err(invalid(
+                    &key,
+                    format!("{name:?}"),
+                    "needs exactly one of height = { x, z } and pressure = { position }",
+                ))
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The picture settings: a sane picture size, field of view and camera.

@@ -5,7 +5,7 @@
 use super::falling_box::{free_surface_of, inside_solid, submerged_fraction};
 use super::jellyfish::BellCrossings;
 use super::membrane::{below_membrane, largest_stretch};
-use super::probe::{FrameRow, Metric, MetricsTable};
+use super::metric::{FrameRow, Metric, MetricsTable};
 use crate::points::centroid;
 use crate::simulation::{BodyLayout, Simulation};
 use serde::{Deserialize, Serialize};

@@ -1,6 +1,6 @@
 //! `dam-break`: the surge front against Koshizuka & Oka 1996 and Martin & Moyce 1952.
 
-use super::probe::{FrameRow, Metric, MetricsTable};
+use super::metric::{FrameRow, Metric, MetricsTable};
 use crate::experiments::front_rms_error;
 use crate::simulation::Simulation;
 use serde::{Deserialize, Serialize};

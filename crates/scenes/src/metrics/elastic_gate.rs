@@ -2,7 +2,7 @@
 //! crossed the gate.
 
 use super::crossings::SideChanges;
-use super::probe::{FrameRow, Metric, MetricsTable};
+use super::metric::{FrameRow, Metric, MetricsTable};
 use crate::experiments::{gate_tip, gate_tip_rms_error};
 use crate::points::PointGrid;
 use crate::simulation::Simulation;

@@ -2,7 +2,7 @@
 //! the free surface (Archimedes), where that surface is, and when the box came to rest; and
 //! fluid that got inside a solid body.
 
-use super::probe::{FrameRow, Metric, MetricsTable};
+use super::metric::{FrameRow, Metric, MetricsTable};
 use crate::points::PointGrid;
 use crate::simulation::Simulation;
 use glam::Vec3;

@@ -1,7 +1,7 @@
 //! What every scene measures of its fluid: energy, momentum, density error, speed, and the
 //! particles that left the tank.
 
-use super::probe::{FrameRow, Metric, MetricsTable};
+use super::metric::{FrameRow, Metric, MetricsTable};
 use crate::simulation::{Setup, Simulation};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

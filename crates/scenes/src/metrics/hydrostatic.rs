@@ -1,6 +1,6 @@
 //! `hydrostatic`: the pressure on the floor of still water against ρ0 g H.
 
-use super::probe::{FrameRow, Metric, MetricsTable};
+use super::metric::{FrameRow, Metric, MetricsTable};
 use crate::simulation::Simulation;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

@@ -2,7 +2,7 @@
 //! membrane.
 
 use super::crossings::SideChanges;
-use super::probe::{FrameRow, Metric, MetricsTable};
+use super::metric::{FrameRow, Metric, MetricsTable};
 use crate::points::{centroid, PointGrid};
 use crate::simulation::Simulation;
 use glam::Vec3;

@@ -1,6 +1,6 @@
 //! `membrane`: fluid that went through a sheet spanning the tank, and the load on it.
 
-use super::probe::{FrameRow, Metric, MetricsTable};
+use super::metric::{FrameRow, Metric, MetricsTable};
 use crate::simulation::Simulation;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

@@ -16,7 +16,8 @@ mod fluid;
 mod hydrostatic;
 mod jellyfish;
 mod membrane;
-mod probe;
+mod metric;
+mod probes;
 
 pub use body::{centroid_column, BodyMetrics, BodyReport, CENTROID_COLUMNS};
 pub use dam_break::{DamBreakMetrics, DamBreakReport};
@@ -32,7 +33,8 @@ pub use fluid::{FluidMetrics, FluidReport};
 pub use hydrostatic::{bottom_pressure, HydrostaticMetrics, HydrostaticReport};
 pub use jellyfish::{BellCrossings, JellyfishMetrics, JellyfishReport};
 pub use membrane::{below_membrane, MembraneMetrics, MembraneReport};
-pub use probe::{FrameRow, Metric, MetricsTable};
+pub use metric::{FrameRow, Metric, MetricsTable};
+pub use probes::{probe_pressure, water_height, ProbeKind, ProbeMetrics, ProbeReport};
 
 use crate::model::{Scene, SceneKind};
 use crate::simulation::Simulation;
@@ -90,6 +92,9 @@ pub struct SceneReport {
     /// The scene kind's own.
     #[serde(flatten)]
     pub kind: Option<KindReport>,
+    /// The probes, if the scene has any.
+    #[serde(flatten)]
+    pub probes: Option<ProbeReport>,
 }
 
 impl SceneReport {
@@ -115,6 +120,7 @@ pub struct SceneMetrics {
     fluid: FluidMetrics,
     kind: KindMetrics,
     body: Option<BodyMetrics>,
+    probes: Option<ProbeMetrics>,
 }
 
 impl SceneMetrics {
@@ -141,7 +147,13 @@ impl SceneMetrics {
             fluid: FluidMetrics::default(),
             kind,
             body: (!sim.bodies().is_empty()).then(|| BodyMetrics::new(sim)),
+            probes: ProbeMetrics::new(scene),
         }
+    }
+
+    /// The probes' samples, if the scene has probes.
+    pub fn probes(&self) -> Option<&ProbeMetrics> {
+        self.probes.as_ref()
     }
 
     /// At an output frame: the fluid's columns, the kind's, the body's.
@@ -159,6 +171,9 @@ impl SceneMetrics {
         if let Some(b) = &mut self.body {
             b.at_frame(sim, time, row);
         }
+        if let Some(p) = &mut self.probes {
+            p.at_frame(sim, time, row);
+        }
     }
 
     /// After every step.
@@ -175,6 +190,9 @@ impl SceneMetrics {
         }
         if let Some(b) = &mut self.body {
             b.after_step(sim, dt);
+        }
+        if let Some(p) = &mut self.probes {
+            p.after_step(sim, dt);
         }
     }
 
@@ -194,6 +212,7 @@ impl SceneMetrics {
             fluid: self.fluid.report(sim, table),
             body: self.body.as_ref().map(|b| b.report(sim, table)),
             kind,
+            probes: self.probes.as_ref().map(|p| p.report(sim, table)),
         }
     }
 }
