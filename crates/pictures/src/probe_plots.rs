@@ -1,8 +1,10 @@
-//! Plots of a run's probes (`probes.csv`): one plot per kind, every probe of that kind a line.
+//! Plots of a run's probes (`probes.csv`): one plot per kind, every probe of that kind a line,
+//! and the `lobovsky` sensor over the experiment's band.
 
 use crate::plots::{draw_both, Series};
 use springsph_io::OutputError;
-use springsph_scenes::metrics::{ProbeKind, ProbeMetrics};
+use springsph_scenes::experiments;
+use springsph_scenes::metrics::{LobovskyMetrics, ProbeKind, ProbeMetrics};
 use std::path::{Path, PathBuf};
 
 /// Writes `plots/probe_heights.png` (water heights, m) and `plots/probe_pressures.png`
@@ -47,4 +49,47 @@ pub fn plot_probes(probes: &ProbeMetrics, plots_dir: &Path) -> Result<Vec<PathBu
         )?);
     }
     Ok(written)
+}
+
+/// Writes `plots/lobovsky_pressure.png` (and `.svg`): the scene's wall sensor as
+/// `p/(ρ0 g H)` against `t √(g/H)`, over the experiment's 2.5 %, median and 97.5 % curves
+/// (Lobovsky et al. 2014).
+pub fn plot_lobovsky(
+    lobovsky: &LobovskyMetrics,
+    probes: &ProbeMetrics,
+    plots_dir: &Path,
+) -> Result<Vec<PathBuf>, OutputError> {
+    std::fs::create_dir_all(plots_dir).map_err(|e| OutputError::io(plots_dir, e))?;
+    let band = experiments::lobovsky_sensor2();
+    let end = lobovsky
+        .p_star_curve(probes)
+        .last()
+        .map_or(f64::INFINITY, |p| p.0);
+    let curve = |legend: &str, pick: fn(&experiments::PressureBand) -> f64| Series {
+        legend: legend.to_string(),
+        points: band
+            .iter()
+            .filter(|b| b.t_star <= end)
+            .map(|b| (b.t_star, pick(b)))
+            .collect(),
+        markers: false,
+    };
+    let series = vec![
+        curve("Lobovsky et al. 2014, 2.5 %", |b| b.p2_5),
+        curve("median", |b| b.median),
+        curve("97.5 %", |b| b.p97_5),
+        Series {
+            legend: "springsph".to_string(),
+            points: lobovsky.p_star_curve(probes),
+            markers: false,
+        },
+    ];
+    Ok(draw_both(
+        plots_dir,
+        "lobovsky_pressure",
+        "Dam break: pressure on the downstream wall, 15 mm up",
+        ("t·√(g/H)", "p/(ρ0 g H)"),
+        &series,
+    )?
+    .to_vec())
 }

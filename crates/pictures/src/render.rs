@@ -141,6 +141,15 @@ pub fn picture(settings: &RenderSettings, sim: &Simulation) -> RgbImage {
             color,
         });
     }
+    // Obstacles in grey, like solid walls (the tank itself is only outlined).
+    let obstacle_color = |_: usize| [0.6f32, 0.6, 0.6];
+    if !setup.obstacle_particles.is_empty() {
+        sets.push(Splats {
+            positions: &setup.obstacle_particles,
+            radius: 0.5 * setup.fluid_spacing,
+            color: &obstacle_color,
+        });
+    }
     let mut image = render(settings, &sets);
     draw_box(
         &mut image,

@@ -3,7 +3,7 @@
 
 use crate::labels::labelled_contact_sheet;
 use crate::plots::plot_runs;
-use crate::probe_plots::plot_probes;
+use crate::probe_plots::{plot_lobovsky, plot_probes};
 use crate::render::{picture, save};
 use image::RgbImage;
 use springsph_io::{remove_partials, OutputError, OutputFolder};
@@ -99,6 +99,9 @@ impl RunSink for PictureSink {
         )?;
         if let Some(probes) = run.record.scene_metrics.probes() {
             plot_probes(probes, &self.folder.plots_dir())?;
+            if let Some(lobovsky) = run.record.scene_metrics.lobovsky() {
+                plot_lobovsky(lobovsky, probes, &self.folder.plots_dir())?;
+            }
         }
         Ok(())
     }

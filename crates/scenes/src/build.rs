@@ -7,6 +7,7 @@ use crate::error::SceneError;
 use crate::model::{
     BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles, Scene, SceneKind,
 };
+use crate::obstacles::{in_obstacle, obstacle_walls, ObstacleWalls};
 use crate::points::carve;
 use crate::simulation::{BodyLayout, Setup, Simulation};
 use glam::Vec3;
@@ -23,6 +24,19 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
     params.validate()?;
     let d = params.particle_spacing;
     let mut water = water(scene)?;
+    let before = water.len();
+    water.retain(|p| !in_obstacle(&scene.obstacles, d, *p));
+    if water.is_empty() && before > 0 {
+        return Err(SceneError::InvalidValue {
+            key: "obstacles".into(),
+            value: format!("{} obstacles", scene.obstacles.len()),
+            rule: format!(
+                "leave no room for the water {:?}..{:?}: every fluid particle lies inside them",
+                scene.water.min, scene.water.max
+            ),
+        });
+    }
+    let obstacles = obstacle_walls(scene)?;
     let mut bodies = Vec::with_capacity(scene.bodies.len());
     for (k, settings) in scene.bodies.iter().enumerate() {
         let (body, layout) = build_body(settings, params.gravity, &format!("bodies.{k}"))?;
@@ -56,7 +70,11 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
     );
     let mass = sampling::lattice_mass(&params)?;
     let state = FluidState::new(water, mass, params.rest_density)?;
-    let boundary = tank(scene, mass / params.rest_density)?;
+    let obstacle_particles: Vec<Vec3> = obstacles
+        .iter()
+        .flat_map(|o| o.positions.iter().copied())
+        .collect();
+    let boundary = tank(scene, &obstacles, mass / params.rest_density)?;
     let setup = Setup {
         tank_min,
         tank_max,
@@ -69,6 +87,8 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
         water_width: scene.water.max[0] - scene.water.min[0],
         water_height: scene.water.max[1] - scene.water.min[1],
         settle_time: scene.settle_time,
+        open_top: scene.tank.open_top,
+        obstacle_particles,
     };
     let solver = FluidSolver::new(params, state, boundary)?;
     let mut coupled_bodies = Vec::with_capacity(bodies.len());
@@ -137,9 +157,9 @@ fn water(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
     Ok(water)
 }
 
-/// The tank's wall particles of lattice volume `volume`, with the floor's and the sides'
-/// friction factors.
-fn tank(scene: &Scene, volume: f32) -> Result<Boundary, SceneError> {
+/// The tank's wall particles and the obstacles', all of lattice volume `volume`, with the
+/// floor's, the sides' and each obstacle's friction factors.
+fn tank(scene: &Scene, obstacles: &[ObstacleWalls], volume: f32) -> Result<Boundary, SceneError> {
     let (tank_min, tank_max) = (
         Vec3::from_array(scene.tank.min),
         Vec3::from_array(scene.tank.max),
@@ -151,7 +171,7 @@ fn tank(scene: &Scene, volume: f32) -> Result<Boundary, SceneError> {
         scene.tank.wall_layers,
         scene.tank.open_top,
     )?;
-    let friction: Vec<f32> = walls
+    let mut friction: Vec<f32> = walls
         .iter()
         .map(|p| {
             if p.y < tank_min.y {
@@ -161,6 +181,11 @@ fn tank(scene: &Scene, volume: f32) -> Result<Boundary, SceneError> {
             }
         })
         .collect();
+    let mut walls = walls;
+    for o in obstacles {
+        walls.extend_from_slice(&o.positions);
+        friction.extend_from_slice(&o.friction);
+    }
     Ok(Boundary::with_volume(walls, volume)?.with_friction_factors(friction)?)
 }
 

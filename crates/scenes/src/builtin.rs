@@ -13,6 +13,10 @@ const BUILTIN: &[(&str, &str)] = &[
     ),
     ("dam-break", include_str!("../../../scenes/dam-break.toml")),
     (
+        "dam-break-obstacle",
+        include_str!("../../../scenes/dam-break-obstacle.toml"),
+    ),
+    (
         "elastic-gate",
         include_str!("../../../scenes/elastic-gate.toml"),
     ),
@@ -25,6 +29,7 @@ const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../../scenes/hydrostatic.toml"),
     ),
     ("jellyfish", include_str!("../../../scenes/jellyfish.toml")),
+    ("lobovsky", include_str!("../../../scenes/lobovsky.toml")),
     ("membrane", include_str!("../../../scenes/membrane.toml")),
 ];
 

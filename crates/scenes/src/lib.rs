@@ -59,6 +59,7 @@ mod error;
 pub mod experiments;
 pub mod metrics;
 mod model;
+mod obstacles;
 mod overrides;
 mod points;
 mod runner;
@@ -76,8 +77,9 @@ pub use emitter::Emitter;
 pub use error::SceneError;
 pub use model::{
     BlockSettings, BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, ColorBy,
-    CouplingSettings, EmitterSettings, FixedParticles, MaterialSettings, OutputSettings,
-    PulseSettings, RenderSettings, Scene, SceneKind, TankSettings,
+    CouplingSettings, EmitterSettings, FixedParticles, HeightGauge, MaterialSettings,
+    ObstacleSettings, OutputSettings, PressureSensor, ProbeSettings, PulseSettings, RenderSettings,
+    Scene, SceneKind, TankSettings,
 };
 pub use points::centroid;
 pub use runner::{resume, run, Finished, RunOptions};

@@ -24,6 +24,12 @@ pub enum SceneKind {
     /// A dam break through an elastic rubber gate (Antoci et al. 2007): the gate's free end
     /// against the experiment.
     ElasticGate,
+    /// A dam break's pressure on the downstream wall against Lobovsky et al. 2014 (its first
+    /// pressure probe is the sensor).
+    Lobovsky,
+    /// A scene of the user's own: the fluid's metrics, the bodies' and the probes', nothing a
+    /// scene kind adds.
+    Custom,
     /// Reference scene for comparing speed with other SPH codes: a 27,000-particle block dropped
     /// into a closed box at a fixed time step (fluid metrics only).
     BoxDrop,
@@ -243,6 +249,26 @@ fn default_probe_rate() -> f64 {
     1000.0
 }
 
+/// A static obstacle (`[[obstacles]]`), sampled into wall particles like the tank: a hollow
+/// shell `tank.wall_layers` particles thick inside its surface, at the fluid's spacing, cut to
+/// the tank (it may touch or cross the tank's walls). The water it overlaps is removed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSettings {
+    /// What the obstacle is called (in messages).
+    pub name: String,
+    /// A box `{ min, max }` (m).
+    #[serde(rename = "box")]
+    pub bounds: BlockSettings,
+    /// Multiplier (0–1) of `fluid.boundary_viscosity` on its faces (1: no-slip).
+    #[serde(default = "default_one")]
+    pub friction: f32,
+}
+
+fn default_one() -> f32 {
+    1.0
+}
+
 /// A water-height gauge: the vertical line at `(x, z)` (m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -372,6 +398,9 @@ pub struct Scene {
     /// Coupling switches (used when there are bodies).
     #[serde(default)]
     pub coupling: CouplingSettings,
+    /// Static obstacles (`[[obstacles]]`), wall particles like the tank.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleSettings>,
     /// Gauges that measure water height and pressure (`[[probes]]`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub probes: Vec<ProbeSettings>,

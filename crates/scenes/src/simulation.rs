@@ -52,6 +52,10 @@ pub struct Setup {
     pub water_height: f32,
     /// End of the settling phase (s).
     pub settle_time: f64,
+    /// The tank has no lid.
+    pub open_top: bool,
+    /// The obstacles' wall particles (m), also among the fluid's boundary particles.
+    pub obstacle_particles: Vec<Vec3>,
 }
 
 /// A scene ready to step. Build it with [`crate::build`].

@@ -115,6 +115,7 @@ impl Scene {
         }
         validate_coupling(&self.coupling)?;
         validate_probes(self)?;
+        total += validate_obstacles(self)?;
         if total > MAX_PARTICLES as f64 {
             return Err(invalid(
                 "fluid.particle_spacing",
@@ -126,6 +127,36 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// The obstacles: named, ordered boxes with a friction factor in [0, 1]; returns about how
+/// many wall particles they make.
+fn validate_obstacles(scene: &Scene) -> Result<f64, SceneError> {
+    let d = f64::from(scene.fluid.particle_spacing);
+    let layers = f64::from(scene.tank.wall_layers);
+    let mut total = 0.0;
+    for (k, obstacle) in scene.obstacles.iter().enumerate() {
+        let key = format!("obstacles.{k}");
+        if obstacle.name.trim().is_empty() {
+            return Err(invalid(&format!("{key}.name"), "\"\"", "must not be empty"));
+        }
+        if scene.obstacles[..k].iter().any(|o| o.name == obstacle.name) {
+            return Err(invalid(
+                &format!("{key}.name"),
+                format!("{:?}", obstacle.name),
+                "must differ from every other obstacle's name",
+            ));
+        }
+        let (min, max) = (obstacle.bounds.min, obstacle.bounds.max);
+        ordered_box(&format!("{key}.box"), min, max)?;
+        let f = obstacle.friction;
+        if !(0.0..=1.0).contains(&f) {
+            return Err(invalid(&format!("{key}.friction"), f, "must be in [0, 1]"));
+        }
+        let [a, b, c] = [0, 1, 2].map(|i| f64::from(max[i] - min[i]));
+        total += 2.0 * (a * b + b * c + c * a) * layers / (d * d);
+    }
+    Ok(total)
 }
 
 /// The probes: unique names that suit a CSV header, one kind each, inside the tank.

@@ -2,7 +2,10 @@
 //! floor. Slow in debug: run with `cargo test --release`.
 
 use springsph_scenes::metrics::{ProbeKind, ProbeMetrics};
-use springsph_scenes::{builtin_text, run, Finished, RunOptions, Scene};
+use springsph_scenes::{run, Finished, RunOptions, Scene};
+
+mod common;
+use common::{assert_refused, builtin_with, KeepProbes};
 
 /// The built-in `hydrostatic` column (0.2 m deep, d = 1 cm, 1 s with 0.4 s of settling) with
 /// gauges and sensors, without frames.
@@ -40,13 +43,7 @@ pressure = { position = [0.05, 0.0, 0.05] }
 name = "P_air"
 pressure = { position = [0.05, 0.27, 0.05] }
 "#;
-    let text = format!("{}{probes}", builtin_text("hydrostatic").unwrap());
-    Scene::from_toml(&text, "test")
-        .unwrap()
-        .with_override("output.frames=false")
-        .unwrap()
-        .with_override("output.render.pictures=0")
-        .unwrap()
+    builtin_with("hydrostatic", probes)
 }
 
 #[test]
@@ -74,9 +71,9 @@ fn probes_on_a_resting_column_read_its_depth_and_rho_g_h_minus_y() {
     // their centres sit half a spacing below it.
     let centre = settled_mean("H_centre");
     assert!((centre - depth).abs() <= 0.5 * d, "centre gauge {centre} m");
-    // On the wall's face the kernel also sees the corner of wall and surface: within a spacing.
+    // On the wall's face too: the share of the open space divides the wall out.
     let wall = settled_mean("H_wall");
-    assert!((wall - depth).abs() <= d, "wall gauge {wall} m");
+    assert!((wall - depth).abs() <= 0.5 * d, "wall gauge {wall} m");
     // Pressures. The bound: the solver's own hydrostatic error at this resolution, which the
     // hydrostatic validation bounds by 4 % of ρ0 g H at the floor, plus 1 % for the sensor (a
     // kernel average of a linear profile is unbiased; what is left is its sampling of the
@@ -110,27 +107,15 @@ fn probes_on_a_resting_column_read_its_depth_and_rho_g_h_minus_y() {
 
 /// Runs `scene` without output: what it returns and its probe samples.
 fn run_probes(scene: &Scene) -> (Finished, ProbeMetrics) {
-    struct Keep(Option<ProbeMetrics>);
-    impl springsph_scenes::RunSink for Keep {
-        fn finish(
-            &mut self,
-            run: &springsph_scenes::RunView<'_>,
-            _summary: &springsph_scenes::Summary,
-        ) -> Result<(), springsph_scenes::SinkError> {
-            self.0 = run.record.scene_metrics.probes().cloned();
-            Ok(())
-        }
-    }
-    let mut keep = Keep(None);
+    let mut keep = KeepProbes::default();
     let finished = run(scene, &RunOptions::default(), &mut [&mut keep]).unwrap();
     (finished, keep.0.unwrap())
 }
 
 #[test]
 fn probes_on_a_dry_floor_read_zero_and_bad_probes_are_refused() {
-    let text = format!(
-        "{}{}",
-        builtin_text("dam-break").unwrap(),
+    let scene = builtin_with(
+        "dam-break",
         r#"
 [[probes]]
 name = "H_dry"
@@ -139,14 +124,11 @@ height = { x = 0.5, z = 0.02 }
 [[probes]]
 name = "P_dry"
 pressure = { position = [0.584, 0.01, 0.02] }
-"#
+"#,
     );
-    let scene = Scene::from_toml(&text, "test").unwrap();
     let tank_max_x = scene.tank.max[0];
     let scene = scene
         .with_override("duration=0.01")
-        .unwrap()
-        .with_override("output.frames=false")
         .unwrap()
         .with_override(&format!(
             "probes.1.pressure.position=[{tank_max_x},0.01,0.02]"
@@ -160,29 +142,20 @@ pressure = { position = [0.584, 0.01, 0.02] }
         assert!(series.len() >= 10, "{name}");
         assert!(series.iter().all(|s| s.1 == 0.0), "{name}: {series:?}");
     }
-    for (set, key, rule) in [
-        (
-            "probes.1.pressure.position=[9,0.01,0.02]",
-            "probes.1.pressure.position",
-            "inside the tank",
-        ),
-        ("probes.0.height.x=-1", "probes.0.height", "inside the tank"),
-        ("probes.1.name=\"H_dry\"", "probes.1.name", "differ"),
-        ("probes.1.name=\"a,b\"", "probes.1.name", "letters"),
-        ("output.probe_rate=0", "output.probe_rate", "> 0"),
-    ] {
-        let message = scene
-            .clone()
-            .with_override(set)
-            .unwrap()
-            .validate()
-            .unwrap_err()
-            .to_string();
-        assert!(
-            message.contains(&format!("`{key}`")) && message.contains(rule),
-            "{set}: {message}"
-        );
-    }
+    assert_refused(
+        &scene,
+        &[
+            (
+                "probes.1.pressure.position=[9,0.01,0.02]",
+                "probes.1.pressure.position",
+                "inside the tank",
+            ),
+            ("probes.0.height.x=-1", "probes.0.height", "inside the tank"),
+            ("probes.1.name=\"H_dry\"", "probes.1.name", "differ"),
+            ("probes.1.name=\"a,b\"", "probes.1.name", "letters"),
+            ("output.probe_rate=0", "output.probe_rate", "> 0"),
+        ],
+    );
     let mut both = scene.clone();
     both.probes[0].pressure = both.probes[1].pressure;
     let message = both.validate().unwrap_err().to_string();

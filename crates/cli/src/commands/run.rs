@@ -103,6 +103,18 @@ pub fn headline(summary: &Summary) -> Vec<(&'static str, String)> {
                 r.expected_bottom_pressure_pa.to_string(),
             ),
         ]),
+        Some(KindReport::Lobovsky(r)) => lines.extend([
+            ("impact_t_star", r.impact_t_star.to_string()),
+            (
+                "experiment_impact_t_star",
+                r.experiment_impact_t_star.to_string(),
+            ),
+            ("mean_p_star", r.mean_p_star.to_string()),
+            (
+                "experiment_mean_p_star",
+                r.experiment_mean_p_star.to_string(),
+            ),
+        ]),
         _ => {}
     }
     lines.push(("max_density_error", m.fluid.max_density_error.to_string()));

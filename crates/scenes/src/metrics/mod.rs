@@ -15,6 +15,7 @@ mod falling_box;
 mod fluid;
 mod hydrostatic;
 mod jellyfish;
+mod lobovsky;
 mod membrane;
 mod metric;
 mod probes;
@@ -32,6 +33,9 @@ pub use falling_box::{
 pub use fluid::{FluidMetrics, FluidReport};
 pub use hydrostatic::{bottom_pressure, HydrostaticMetrics, HydrostaticReport};
 pub use jellyfish::{BellCrossings, JellyfishMetrics, JellyfishReport};
+pub use lobovsky::{
+    LobovskyMetrics, LobovskyReport, IMPACT_P_STAR, MEAN_FROM_T_STAR, MEAN_TO_T_STAR,
+};
 pub use membrane::{below_membrane, MembraneMetrics, MembraneReport};
 pub use metric::{FrameRow, Metric, MetricsTable};
 pub use probes::{probe_pressure, water_height, ProbeKind, ProbeMetrics, ProbeReport};
@@ -55,6 +59,8 @@ pub enum KindMetrics {
     Membrane(MembraneMetrics),
     /// `elastic-gate` (with a body).
     ElasticGate(ElasticGateMetrics),
+    /// `lobovsky` (with a pressure probe): read from the probes at the end.
+    Lobovsky(LobovskyMetrics),
     /// None of its own.
     None,
 }
@@ -75,6 +81,8 @@ pub enum KindReport {
     Membrane(MembraneReport),
     /// `elastic-gate`.
     ElasticGate(ElasticGateReport),
+    /// `lobovsky`.
+    Lobovsky(LobovskyReport),
 }
 
 /// Everything a run reports at its end: the typed fields of `summary.json` besides its counts
@@ -141,6 +149,9 @@ impl SceneMetrics {
             SceneKind::ElasticGate if !sim.bodies().is_empty() => {
                 KindMetrics::ElasticGate(ElasticGateMetrics::new(sim))
             }
+            SceneKind::Lobovsky => LobovskyMetrics::new(scene)
+                .map(KindMetrics::Lobovsky)
+                .unwrap_or(KindMetrics::None),
             _ => KindMetrics::None,
         };
         Self {
@@ -148,6 +159,14 @@ impl SceneMetrics {
             kind,
             body: (!sim.bodies().is_empty()).then(|| BodyMetrics::new(sim)),
             probes: ProbeMetrics::new(scene),
+        }
+    }
+
+    /// The `lobovsky` metric, if the scene is one.
+    pub fn lobovsky(&self) -> Option<&LobovskyMetrics> {
+        match &self.kind {
+            KindMetrics::Lobovsky(m) => Some(m),
+            _ => None,
         }
     }
 
@@ -166,7 +185,7 @@ impl SceneMetrics {
             KindMetrics::Jellyfish(m) => m.at_frame(sim, time, row),
             KindMetrics::Membrane(m) => m.at_frame(sim, time, row),
             KindMetrics::ElasticGate(m) => m.at_frame(sim, time, row),
-            KindMetrics::None => {}
+            KindMetrics::Lobovsky(_) | KindMetrics::None => {}
         }
         if let Some(b) = &mut self.body {
             b.at_frame(sim, time, row);
@@ -186,7 +205,7 @@ impl SceneMetrics {
             KindMetrics::Jellyfish(m) => m.after_step(sim, dt),
             KindMetrics::Membrane(m) => m.after_step(sim, dt),
             KindMetrics::ElasticGate(m) => m.after_step(sim, dt),
-            KindMetrics::None => {}
+            KindMetrics::Lobovsky(_) | KindMetrics::None => {}
         }
         if let Some(b) = &mut self.body {
             b.after_step(sim, dt);
@@ -205,6 +224,7 @@ impl SceneMetrics {
             KindMetrics::Jellyfish(m) => Some(KindReport::Jellyfish(m.report(sim, table))),
             KindMetrics::Membrane(m) => Some(KindReport::Membrane(m.report(sim, table))),
             KindMetrics::ElasticGate(m) => Some(KindReport::ElasticGate(m.report(sim, table))),
+            KindMetrics::Lobovsky(m) => Some(KindReport::Lobovsky(m.report(self.probes.as_ref()))),
             KindMetrics::None => None,
         };
         SceneReport {

@@ -2,19 +2,24 @@
 //! rate into their own table (`probes.csv`), as the gauges of a tank experiment record.
 //!
 //! - **Height** at `(x, z)`: along the vertical line, the SPH occupancies of the fluid,
-//!   `φ_f(y) = Σ_j V_j W(x − x_j)` (`V_j = m_j/ρ_j`), and of the wall and obstacle particles,
+//!   `φ_f(y) = Σ_j V_j W(x − x_j)` (`V_j = m_j/ρ0`, the rest volume), and of the wall and obstacle particles,
 //!   `φ_w` (their volumes), give the fluid's share of the space the walls leave open,
-//!   `φ_f / (1 − φ_w)`. Stepped upward by a quarter fluid spacing from half a spacing above
-//!   the tank floor, the height is where that share first falls below one half (a
-//!   kernel-smoothed free surface is where it is one half), linearly interpolated between the
-//!   two samples around it, in metres above the floor. Dividing by the open space makes a gauge
-//!   on a wall's face read the water, not the wall; where walls fill more than three quarters
-//!   of the kernel (through an obstacle) the scan goes on above it. A dry floor reads 0; spray
-//!   above the first surface does not count; body particles are not part of it (a gauge
-//!   through a floating body reads the water below it).
+//!   `f = φ_f / (1 − φ_w)`, taken as 1 where walls fill more than three quarters of the
+//!   kernel (through an obstacle, which then counts as wet). The height is the length of the
+//!   line, from the tank floor up, where `f ≥ 1/2` (sampled every quarter fluid spacing, `f`
+//!   linear between samples): the wetted length, which is what a resistance wave gauge
+//!   measures. For one free surface it is that surface's height, the kernel-smoothed surface
+//!   being where `f` is one half; unlike "the first height where `f` falls below one half",
+//!   it does not drop to an air pocket's height in a breaking flow, and spray thinner than
+//!   the kernel adds nothing. Dividing by the open space makes a gauge on a wall's face read
+//!   the water, not the wall.
+//!   A dry floor reads 0; the line ends at a closed tank's lid; body particles are not part
+//!   of it.
 //! - **Pressure** at a point: the Shepard-normalised fluid pressure
-//!   `Σ_j p_j V_j W / Σ_j V_j W` over the fluid particles within the support radius, the usual
-//!   SPH sensor; 0 with no fluid particle within reach (a dry sensor).
+//!   `Σ_j p_j V_j W / Σ_j V_j W` (rest volumes) over the fluid particles within the support radius, the usual
+//!   SPH sensor; 0 (a dry sensor) where the fluid fills less than a quarter of the kernel,
+//!   `Σ_j V_j W < 1/4` (a submerged sensor on a wall sees one half): a lone splash particle,
+//!   whose pressure says nothing of the wall's load, makes no reading.
 //!
 //! `W` is the density kernel (poly6) of the scene's support radius.
 
@@ -167,20 +172,20 @@ fn kernel(sim: &Simulation) -> Option<Poly6> {
     Poly6::new(sim.setup().support_radius).ok()
 }
 
-/// A fluid particle's volume `m/ρ` (its rest volume before the first density pass).
+/// A fluid particle's volume `m/ρ0`: its rest volume (the summed density is deficient near a
+/// free surface, which would inflate the surface particles' volumes; the fluid is compressed
+/// by a small fraction of a per cent elsewhere).
 fn fluid_volumes(sim: &Simulation) -> impl Iterator<Item = f32> + '_ {
     let state = sim.fluid().state();
     state
         .masses()
         .iter()
-        .zip(state.densities())
         .zip(state.rest_densities())
-        .map(|((&m, &rho), &rho0)| m / if rho > 0.0 { rho } else { rho0 })
+        .map(|(&m, &rho0)| m / rho0)
 }
 
-/// The water height (m above the tank floor) on the vertical line at `(x, z)`: where the
-/// fluid's share of the space the walls leave open first falls below one half, going up from
-/// half a fluid spacing above the floor (see the module's doc).
+/// The water height (m above the tank floor) on the vertical line at `(x, z)`: the integral up
+/// the line of the fluid's share of the space the walls leave open (see the module's doc).
 pub fn water_height(sim: &Simulation, x: f32, z: f32) -> f64 {
     let Some(w) = kernel(sim) else {
         return 0.0;
@@ -226,26 +231,39 @@ pub fn water_height(sim: &Simulation, x: f32, z: f32) -> f64 {
     };
     let floor = setup.tank_min.y;
     let step = 0.25 * setup.fluid_spacing;
-    let top = column.last().map_or(floor, |c| c.0) + h;
-    let mut y0 = floor + 0.5 * setup.fluid_spacing;
-    let mut f0 = wet_fraction(y0);
-    if f0 < 0.5 {
-        return 0.0;
+    // Up to the lid's face in a closed tank (inside the lid is no water).
+    let mut top = column.last().map_or(floor, |c| c.0) + h;
+    if !sim.setup().open_top {
+        top = top.min(setup.tank_max.y);
     }
-    while y0 < top {
-        let y1 = y0 + step;
-        let f1 = wet_fraction(y1);
-        if f1 < 0.5 {
-            let y = y0 + (f0 - 0.5) / (f0 - f1) * step;
-            return f64::from(y - floor);
-        }
-        (y0, f0) = (y1, f1);
-    }
-    f64::from(top - floor)
+    let samples = ((top - floor) / step).ceil().max(0.0) as usize;
+    // The length of the line where the share is at least one half, with `f` linear between
+    // samples.
+    let fractions: Vec<f32> = (0..=samples)
+        .map(|k| wet_fraction(floor + k as f32 * step))
+        .collect();
+    let integral: f32 = fractions
+        .windows(2)
+        .map(|pair| {
+            let (a, b) = (pair[0], pair[1]);
+            match (a >= 0.5, b >= 0.5) {
+                (true, true) => step,
+                (false, false) => 0.0,
+                (true, false) => (a - 0.5) / (a - b) * step,
+                (false, true) => (b - 0.5) / (b - a) * step,
+            }
+        })
+        .sum();
+    f64::from(integral)
 }
 
-/// The Shepard-normalised fluid pressure at `point` (Pa): 0 with no fluid within the support
-/// radius (see the module's doc).
+/// The share of a pressure sensor's kernel, `Σ_j V_j W`, the fluid must fill for a reading:
+/// a quarter, half of what a sensor on a submerged wall sees (the wall takes the other half).
+/// One splash particle fills at most `V W(0)`, 0.2 at `h = 2d`, and makes no reading.
+pub const MIN_SENSOR_FILL: f64 = 0.25;
+
+/// The Shepard-normalised fluid pressure at `point` (Pa): 0 where the fluid fills less than
+/// [`MIN_SENSOR_FILL`] of the kernel (see the module's doc).
 pub fn probe_pressure(sim: &Simulation, point: Vec3) -> f64 {
     let Some(w) = kernel(sim) else {
         return 0.0;
@@ -266,7 +284,7 @@ pub fn probe_pressure(sim: &Simulation, point: Vec3) -> f64 {
             weights += weight;
         }
     }
-    if weights > 0.0 {
+    if weights >= MIN_SENSOR_FILL {
         weighted / weights
     } else {
         0.0
