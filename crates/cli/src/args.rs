@@ -2,7 +2,7 @@
 
 use crate::error::CliError;
 use clap::{Parser, Subcommand};
-use springsph_io::load_scene;
+use springsph_io::{load_meshes, load_scene};
 use springsph_scenes::Scene;
 use std::path::PathBuf;
 
@@ -130,5 +130,13 @@ pub fn load(name: &str, overrides: &[String]) -> Result<Scene, CliError> {
     for o in overrides {
         scene = scene.with_override(o)?;
     }
+    // A mesh an override names, relative to the scene file's folder (or to the working folder
+    // for a built-in scene).
+    let path = std::path::Path::new(name);
+    let base = match path.parent() {
+        Some(parent) if path.is_file() => parent.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    load_meshes(&mut scene, &base)?;
     Ok(scene)
 }

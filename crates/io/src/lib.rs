@@ -30,6 +30,7 @@ mod csv;
 mod error;
 mod folder;
 mod frames;
+mod meshes;
 mod scene_file;
 mod sink;
 
@@ -39,5 +40,6 @@ pub use csv::{parse_csv, read_csv, to_csv};
 pub use error::OutputError;
 pub use folder::OutputFolder;
 pub use frames::{write_ply, write_pvd, write_vtu, FrameData, ParticleKind};
+pub use meshes::{load_meshes, read_mesh};
 pub use scene_file::load_scene;
 pub use sink::{write_body_frame, write_fluid_frame, FolderSink};

@@ -1,6 +1,7 @@
 //! Scenes from files.
 
 use crate::error::OutputError;
+use crate::meshes::load_meshes;
 use springsph_scenes::{builtin, Scene};
 use std::path::Path;
 
@@ -14,7 +15,9 @@ pub fn load_scene(name_or_path: &str) -> Result<Scene, OutputError> {
         return Ok(builtin(name_or_path)?);
     }
     let text = std::fs::read_to_string(path).map_err(|e| OutputError::io(path, e))?;
-    Ok(Scene::from_toml(&text, &path.display().to_string())?)
+    let mut scene = Scene::from_toml(&text, &path.display().to_string())?;
+    load_meshes(&mut scene, path.parent().unwrap_or(Path::new(".")))?;
+    Ok(scene)
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use crate::error::SceneError;
 use crate::model::{
     BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles, Scene, SceneKind,
 };
-use crate::obstacles::{in_obstacle, obstacle_walls, ObstacleWalls};
+use crate::obstacles::{in_obstacle, obstacle_walls, solids, ObstacleWalls};
 use crate::points::carve;
 use crate::simulation::{BodyLayout, Setup, Simulation};
 use glam::Vec3;
@@ -25,7 +25,8 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
     let d = params.particle_spacing;
     let mut water = water(scene)?;
     let before = water.len();
-    water.retain(|p| !in_obstacle(&scene.obstacles, d, *p));
+    let solids = solids(scene)?;
+    water.retain(|p| !in_obstacle(&solids, d, *p));
     if water.is_empty() && before > 0 {
         return Err(SceneError::InvalidValue {
             key: "obstacles".into(),
@@ -36,7 +37,7 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
             ),
         });
     }
-    let obstacles = obstacle_walls(scene)?;
+    let obstacles = obstacle_walls(scene, &solids)?;
     let mut bodies = Vec::with_capacity(scene.bodies.len());
     for (k, settings) in scene.bodies.iter().enumerate() {
         let (body, layout) = build_body(settings, params.gravity, &format!("bodies.{k}"))?;

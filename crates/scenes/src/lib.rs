@@ -57,6 +57,7 @@ mod builtin;
 mod emitter;
 mod error;
 pub mod experiments;
+mod mesh;
 pub mod metrics;
 mod model;
 mod obstacles;
@@ -75,6 +76,7 @@ pub use build::build;
 pub use builtin::{builtin, builtin_names, builtin_text};
 pub use emitter::Emitter;
 pub use error::SceneError;
+pub use mesh::{unit_cube, TriangleMesh};
 pub use model::{
     BlockSettings, BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, ColorBy,
     CouplingSettings, EmitterSettings, FixedParticles, HeightGauge, MaterialSettings,

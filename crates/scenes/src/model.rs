@@ -1,9 +1,11 @@
 //! The scene model: plain data (serde, `deny_unknown_fields`), every field a parameter that
 //! an override can change.
 
+use crate::mesh::TriangleMesh;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use springsph_fluid::FluidParams;
+use std::collections::BTreeMap;
 
 /// Which metrics a scene computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -251,15 +253,26 @@ fn default_probe_rate() -> f64 {
 
 /// A static obstacle (`[[obstacles]]`), sampled into wall particles like the tank: a hollow
 /// shell `tank.wall_layers` particles thick inside its surface, at the fluid's spacing, cut to
-/// the tank (it may touch or cross the tank's walls). The water it overlaps is removed.
+/// the tank (it may touch or cross the tank's walls). The water it overlaps is removed. Exactly
+/// one of `box` and `mesh`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleSettings {
     /// What the obstacle is called (in messages).
     pub name: String,
     /// A box `{ min, max }` (m).
-    #[serde(rename = "box")]
-    pub bounds: BlockSettings,
+    #[serde(rename = "box", default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<BlockSettings>,
+    /// A closed triangle mesh, `.obj` or `.stl`, its path relative to the scene file (read by
+    /// `springsph_io::load_meshes` into [`Scene::meshes`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    /// Scale of the mesh's coordinates (to m), about its origin.
+    #[serde(default = "default_one")]
+    pub scale: f32,
+    /// Where the mesh's origin goes after scaling (m).
+    #[serde(default)]
+    pub translation: [f32; 3],
     /// Multiplier (0–1) of `fluid.boundary_viscosity` on its faces (1: no-slip).
     #[serde(default = "default_one")]
     pub friction: f32,
@@ -404,6 +417,10 @@ pub struct Scene {
     /// Gauges that measure water height and pressure (`[[probes]]`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub probes: Vec<ProbeSettings>,
+    /// The meshes the obstacles name, by the path as written (not part of the TOML: filled by
+    /// `springsph_io::load_meshes`, kept in checkpoints).
+    #[serde(skip)]
+    pub meshes: BTreeMap<String, TriangleMesh>,
 }
 
 /// What colours the particles in pictures.

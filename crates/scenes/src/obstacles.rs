@@ -1,10 +1,12 @@
-//! `[[obstacles]]`: static solids sampled into wall particles like the tank, and the water
-//! they take the place of.
+//! `[[obstacles]]`: static solids, boxes or closed meshes, sampled into wall particles like
+//! the tank, and the water they take the place of.
 
 use crate::error::SceneError;
-use crate::model::{ObstacleSettings, Scene};
+use crate::mesh::TriangleMesh;
+use crate::model::Scene;
 use crate::points::PointGrid;
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// One obstacle's wall particles and their friction factor.
 pub(crate) struct ObstacleWalls {
@@ -44,10 +46,80 @@ fn box_shell(min: Vec3, max: Vec3, d: f32, layers: usize) -> Vec<Vec3> {
     points
 }
 
+/// An obstacle's solid: a box, or a closed mesh placed in the scene.
+pub(crate) enum Solid {
+    /// `[min, max]` (m).
+    Box(Vec3, Vec3),
+    /// The mesh, scaled and moved.
+    Mesh(TriangleMesh),
+}
+
+/// Each obstacle's solid; a mesh must have been loaded into [`Scene::meshes`] and be closed.
+pub(crate) fn solids(scene: &Scene) -> Result<Vec<Solid>, SceneError> {
+    let mut all = Vec::with_capacity(scene.obstacles.len());
+    for (k, o) in scene.obstacles.iter().enumerate() {
+        let solid = match (&o.bounds, &o.mesh) {
+            (Some(b), None) => Solid::Box(Vec3::from_array(b.min), Vec3::from_array(b.max)),
+            (None, Some(path)) => {
+                let key = format!("obstacles.{k}.mesh");
+                let Some(mesh) = scene.meshes.get(path) else {
+                    return Err(SceneError::InvalidValue {
+                        key,
+                        value: format!("{path:?}"),
+                        rule: "was not loaded: read it with springsph_io::load_meshes (or put it in Scene::meshes)".into(),
+                    });
+                };
+                let open = mesh.open_edges();
+                if open > 0 {
+                    return Err(SceneError::InvalidValue {
+                        key,
+                        value: format!("{path:?}"),
+                        rule: format!(
+                            "is not a closed surface: {open} edges are not shared by exactly two triangles"
+                        ),
+                    });
+                }
+                Solid::Mesh(mesh.transformed(o.scale, Vec3::from_array(o.translation)))
+            }
+            _ => {
+                return Err(SceneError::InvalidValue {
+                    key: format!("obstacles.{k}"),
+                    value: format!("{:?}", o.name),
+                    rule: "needs exactly one of box = { min, max } and mesh = \"FILE\"".into(),
+                })
+            }
+        };
+        all.push(solid);
+    }
+    Ok(all)
+}
+
+/// A mesh's particles: a lattice of spacing `d` from the corner of its bounding box, the
+/// points inside the surface within `layers` spacings of it.
+fn mesh_shell(mesh: &TriangleMesh, d: f32, layers: usize) -> Vec<Vec3> {
+    let (lo, hi) = mesh.bounds();
+    let counts = ((hi - lo) / d).ceil().max(Vec3::ONE);
+    let [nx, ny, nz] = [counts.x as usize, counts.y as usize, counts.z as usize];
+    let thickness = layers as f32 * d;
+    let points: Vec<Vec3> = (0..nx * ny * nz)
+        .map(|k| {
+            let (x, y, z) = (k % nx, (k / nx) % ny, k / (nx * ny));
+            lo + (Vec3::new(x as f32, y as f32, z as f32) + 0.5) * d
+        })
+        .collect();
+    points
+        .into_par_iter()
+        .filter(|p| mesh.contains(*p) && mesh.distance(*p) <= thickness)
+        .collect()
+}
+
 /// Every obstacle's wall particles, cut to the inside of the tank (the tank's own walls stand
 /// beyond it) and without the particles of a later obstacle that fall within half a spacing of
 /// an earlier one's (where two obstacles overlap).
-pub(crate) fn obstacle_walls(scene: &Scene) -> Result<Vec<ObstacleWalls>, SceneError> {
+pub(crate) fn obstacle_walls(
+    scene: &Scene,
+    solids: &[Solid],
+) -> Result<Vec<ObstacleWalls>, SceneError> {
     let d = scene.fluid.particle_spacing;
     let layers = scene.tank.wall_layers as usize;
     let (lo, hi) = (
@@ -63,27 +135,27 @@ pub(crate) fn obstacle_walls(scene: &Scene) -> Result<Vec<ObstacleWalls>, SceneE
             && (scene.tank.open_top || p.y < hi.y)
     };
     let mut placed: Vec<Vec3> = Vec::new();
-    let mut all = Vec::with_capacity(scene.obstacles.len());
-    for (k, obstacle) in scene.obstacles.iter().enumerate() {
-        let shell = box_shell(
-            Vec3::from_array(obstacle.bounds.min),
-            Vec3::from_array(obstacle.bounds.max),
-            d,
-            layers,
-        );
+    let mut all = Vec::with_capacity(solids.len());
+    for (k, (obstacle, solid)) in scene.obstacles.iter().zip(solids).enumerate() {
+        let shell = match solid {
+            Solid::Box(min, max) => box_shell(*min, *max, d, layers),
+            Solid::Mesh(mesh) => mesh_shell(mesh, d, layers),
+        };
         let earlier = PointGrid::new(&placed, 0.5 * d);
         let positions: Vec<Vec3> = shell
             .into_iter()
             .filter(|p| in_tank(p) && earlier.nearest(*p).is_none())
             .collect();
         if positions.is_empty() {
+            let key = if obstacle.mesh.is_some() {
+                "mesh"
+            } else {
+                "box"
+            };
             return Err(SceneError::InvalidValue {
-                key: format!("obstacles.{k}.box"),
-                value: format!("{:?}..{:?}", obstacle.bounds.min, obstacle.bounds.max),
-                rule: format!(
-                    "`{}` leaves no wall particle inside the tank (it lies outside it or inside another obstacle)",
-                    obstacle.name
-                ),
+                key: format!("obstacles.{k}.{key}"),
+                value: format!("{:?}", obstacle.name),
+                rule: "leaves no wall particle inside the tank (it lies outside it or inside another obstacle, or is thinner than the fluid's spacing)".into(),
             });
         }
         let friction = vec![obstacle.friction; positions.len()];
@@ -99,14 +171,18 @@ pub(crate) fn obstacle_walls(scene: &Scene) -> Result<Vec<ObstacleWalls>, SceneE
 /// True where `p` is inside an obstacle or closer than half a fluid spacing `d` to its surface
 /// (less a rounding margin: the water lattice touching a face keeps its particles there), the
 /// room a fluid particle's own half spacing needs.
-pub(crate) fn in_obstacle(obstacles: &[ObstacleSettings], d: f32, p: Vec3) -> bool {
-    let reach = Vec3::splat(0.49 * d);
-    obstacles.iter().any(|o| {
-        let (min, max) = (
-            Vec3::from_array(o.bounds.min) - reach,
-            Vec3::from_array(o.bounds.max) + reach,
-        );
-        p.cmpgt(min).all() && p.cmplt(max).all()
+pub(crate) fn in_obstacle(solids: &[Solid], d: f32, p: Vec3) -> bool {
+    let reach = 0.49 * d;
+    solids.iter().any(|solid| match solid {
+        Solid::Box(min, max) => {
+            p.cmpgt(*min - Vec3::splat(reach)).all() && p.cmplt(*max + Vec3::splat(reach)).all()
+        }
+        Solid::Mesh(mesh) => {
+            let (lo, hi) = mesh.bounds();
+            let near =
+                p.cmpgt(lo - Vec3::splat(reach)).all() && p.cmplt(hi + Vec3::splat(reach)).all();
+            near && (mesh.contains(p) || mesh.distance(p) < reach)
+        }
     })
 }
 

@@ -61,7 +61,8 @@ pub fn resume(
     threads: Option<usize>,
     sinks: &mut [&mut dyn RunSink],
 ) -> Result<Finished, SceneError> {
-    let scene = Scene::from_toml(&state.scene_toml, "the checkpoint's scene")?;
+    let mut scene = Scene::from_toml(&state.scene_toml, "the checkpoint's scene")?;
+    scene.meshes = state.meshes.clone();
     let options = RunOptions {
         threads: Some(threads.unwrap_or(state.threads)),
         checkpoint_every: state.checkpoint_every,
@@ -218,6 +219,7 @@ impl<'s, 'k> Runner<'s, 'k> {
         record.wall_time_s = self.wall_time_s();
         Ok(RunState {
             scene_toml: self.scene.to_toml()?,
+            meshes: self.scene.meshes.clone(),
             threads: rayon::current_num_threads(),
             checkpoint_every: self.options.checkpoint_every,
             sim: self.sim.snapshot(),

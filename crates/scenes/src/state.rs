@@ -1,9 +1,11 @@
 //! What a run accumulates besides the simulation, and the whole state a resumed run needs
 //! (what a checkpoint holds).
 
+use crate::mesh::TriangleMesh;
 use crate::metrics::{MetricsTable, SceneMetrics};
 use crate::simulation::SimulationSnapshot;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Everything the runner accumulates over a run besides the simulation itself.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,6 +46,8 @@ impl RunRecord {
 pub struct RunState {
     /// The scene, as TOML (the run's own, overrides applied).
     pub scene_toml: String,
+    /// The meshes the scene's obstacles name (the TOML holds only their paths).
+    pub meshes: BTreeMap<String, TriangleMesh>,
     /// Worker threads of the run: a resume with the same count is bit-identical.
     pub threads: usize,
     /// Simulated seconds between checkpoints, if the run takes them.

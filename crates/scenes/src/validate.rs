@@ -147,12 +147,29 @@ fn validate_obstacles(scene: &Scene) -> Result<f64, SceneError> {
                 "must differ from every other obstacle's name",
             ));
         }
-        let (min, max) = (obstacle.bounds.min, obstacle.bounds.max);
-        ordered_box(&format!("{key}.box"), min, max)?;
         let f = obstacle.friction;
         if !(0.0..=1.0).contains(&f) {
             return Err(invalid(&format!("{key}.friction"), f, "must be in [0, 1]"));
         }
+        let (min, max) = match (&obstacle.bounds, &obstacle.mesh) {
+            (Some(b), None) => {
+                ordered_box(&format!("{key}.box"), b.min, b.max)?;
+                (b.min, b.max)
+            }
+            (None, Some(_)) => {
+                positive(&format!("{key}.scale"), f64::from(obstacle.scale))?;
+                finite3(&format!("{key}.translation"), obstacle.translation)?;
+                // Its size is known once the mesh is read; counted as the tank's.
+                (scene.tank.min, scene.tank.max)
+            }
+            _ => {
+                return Err(invalid(
+                    &key,
+                    format!("{:?}", obstacle.name),
+                    "needs exactly one of box = { min, max } and mesh = \"FILE\"",
+                ))
+            }
+        };
         let [a, b, c] = [0, 1, 2].map(|i| f64::from(max[i] - min[i]));
         total += 2.0 * (a * b + b * c + c * a) * layers / (d * d);
     }
