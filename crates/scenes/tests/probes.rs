@@ -94,11 +94,13 @@ fn probes_on_a_resting_column_read_its_depth_and_rho_g_h_minus_y() {
         );
     }
     // The floor sensor agrees with the floor's own pressure metric (the bottom layer's mean,
-    // extrapolated to the floor) to the sensor's 1 %.
+    // extrapolated to the floor). The sensor averages particles up to one support radius
+    // h = 2d above the floor without extrapolating, so the two may differ by the hydrostatic
+    // change across that support, ρ0 g h.
     let floor_metric = metrics.number("bottom_pressure_pa").unwrap();
     let floor = settled_mean("P_floor");
     assert!(
-        (floor - floor_metric).abs() <= 0.01 * rho_g * depth,
+        (floor - floor_metric).abs() <= rho_g * 2.0 * d,
         "floor sensor {floor:.1} Pa, floor metric {floor_metric:.1} Pa"
     );
     // Above the water the sensor is dry.

@@ -12,8 +12,6 @@ use serde::{Deserialize, Serialize};
 pub struct LobovskyMetrics {
     /// The pressure probe that stands for the experiment's sensor (the scene's first).
     sensor: String,
-    /// Initial water height H (m).
-    depth: f64,
     /// ρ0 g H (Pa).
     pressure_scale: f64,
     /// √(g/H) (1/s).
@@ -52,7 +50,6 @@ impl LobovskyMetrics {
         let g = f64::from(glam::Vec3::from_array(scene.fluid.gravity).length());
         Some(Self {
             sensor: sensor.name.clone(),
-            depth,
             pressure_scale: f64::from(scene.fluid.rest_density) * g * depth,
             rate: (g / depth).sqrt(),
         })
@@ -92,10 +89,5 @@ impl LobovskyMetrics {
             experiment_mean_p_star: experiment_mean,
             mean_p_star_relative_error: (mean - experiment_mean) / experiment_mean,
         }
-    }
-
-    /// Initial water height H (m).
-    pub fn depth(&self) -> f64 {
-        self.depth
     }
 }
