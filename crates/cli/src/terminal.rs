@@ -37,6 +37,8 @@ pub fn init_logging(verbose: u8, quiet: bool, bar: ProgressBar) {
     };
     let inner = env_logger::Builder::new()
         .filter_level(level)
+        // splashsurf_lib (`output.surface`) reports each reconstruction's set-up at info.
+        .filter_module("splashsurf_lib", level.min(log::LevelFilter::Warn))
         .format_timestamp(None)
         .format_target(false)
         .parse_env("SPRINGSPH_LOG")

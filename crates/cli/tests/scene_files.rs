@@ -41,11 +41,20 @@ fn every_scene_file_is_a_builtin_and_shows_as_it_loads() {
         let path = scenes_dir().join(format!("{name}.toml"));
         let from_file = load_scene(path.to_str().unwrap())
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let scene = builtin(name).unwrap();
+        let scene = load_scene(name).unwrap();
         assert_eq!(from_file, scene, "{name}");
         // `springsph show` prints every key; what it prints loads as the same scene.
         let shown = scene.to_toml().unwrap();
-        assert_eq!(Scene::from_toml(&shown, name).unwrap(), scene, "{name}");
+        // (The meshes are no TOML keys: the scene names their files.)
+        let without_meshes = Scene {
+            meshes: Default::default(),
+            ..scene
+        };
+        assert_eq!(
+            Scene::from_toml(&shown, name).unwrap(),
+            without_meshes,
+            "{name}"
+        );
     }
 }
 

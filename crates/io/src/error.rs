@@ -22,6 +22,9 @@ pub enum OutputError {
     /// asked for.
     #[error("{} holds an interrupted run (checkpoint.bin)", .0.display())]
     InterruptedRunExists(PathBuf),
+    /// The fluid's surface could not be reconstructed (`output.surface`).
+    #[error("the fluid's surface could not be reconstructed: {0}")]
+    Surface(String),
     /// A scene file that does not load.
     #[error(transparent)]
     Scene(#[from] springsph_scenes::SceneError),

@@ -51,6 +51,10 @@ impl OutputFolder {
     pub fn body_frame(index: u64) -> PathBuf {
         PathBuf::from(format!("frames/body_{index:05}.vtu"))
     }
+    /// The fluid's surface mesh at frame `index`, relative to the folder.
+    pub fn surface_frame(index: u64) -> PathBuf {
+        PathBuf::from(format!("frames/surface_{index:05}.obj"))
+    }
     /// `frames.pvd`: the fluid's frames as a ParaView series.
     pub fn fluid_series(&self) -> PathBuf {
         self.root.join("frames.pvd")

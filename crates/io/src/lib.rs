@@ -1,5 +1,7 @@
 //! The files of a springsph run: ParaView frames (VTK XML `.vtu` and `.pvd` series), binary
-//! PLY, `metrics.csv`, `summary.json`, checkpoints, atomic writes, scene files, and
+//! PLY, `metrics.csv`, `summary.json`, checkpoints, atomic writes, scene files and the OBJ
+//! and STL meshes they name ([`load_meshes`]), the fluid's surface as a mesh
+//! ([`fluid_surface`], with splashsurf_lib, written per frame with `output.surface`), and
 //! [`FolderSink`], the run sink that writes them into an [`OutputFolder`].
 //!
 //! Every file is written under a temporary name and renamed ([`atomically`]), so a killed
@@ -33,6 +35,7 @@ mod frames;
 mod meshes;
 mod scene_file;
 mod sink;
+mod surface;
 
 pub use atomic::{atomically, is_partial, remove_partials, write_bytes};
 pub use checkpoint::{read_checkpoint, write_checkpoint};
@@ -40,6 +43,7 @@ pub use csv::{parse_csv, read_csv, to_csv};
 pub use error::OutputError;
 pub use folder::OutputFolder;
 pub use frames::{write_ply, write_pvd, write_vtu, FrameData, ParticleKind};
-pub use meshes::{load_meshes, read_mesh};
+pub use meshes::{load_builtin_meshes, load_meshes, parse_mesh, read_mesh};
 pub use scene_file::load_scene;
 pub use sink::{write_body_frame, write_fluid_frame, FolderSink};
+pub use surface::{fluid_surface, write_obj};

@@ -1,18 +1,20 @@
 //! Scenes from files.
 
 use crate::error::OutputError;
-use crate::meshes::load_meshes;
+use crate::meshes::{load_builtin_meshes, load_meshes};
 use springsph_scenes::{builtin, Scene};
 use std::path::Path;
 
-/// A scene by built-in name, or from a TOML file when `name_or_path` names one (ends in
+/// A scene by built-in name (with the meshes it names), or from a TOML file when `name_or_path` names one (ends in
 /// `.toml` or is an existing file). Errors name the file, and toml's message gives the line,
 /// column and key.
 pub fn load_scene(name_or_path: &str) -> Result<Scene, OutputError> {
     let path = Path::new(name_or_path);
     let is_file = path.extension().is_some_and(|e| e == "toml") || path.is_file();
     if !is_file {
-        return Ok(builtin(name_or_path)?);
+        let mut scene = builtin(name_or_path)?;
+        load_builtin_meshes(&mut scene)?;
+        return Ok(scene);
     }
     let text = std::fs::read_to_string(path).map_err(|e| OutputError::io(path, e))?;
     let mut scene = Scene::from_toml(&text, &path.display().to_string())?;

@@ -7,6 +7,7 @@ use crate::csv::to_csv;
 use crate::error::OutputError;
 use crate::folder::OutputFolder;
 use crate::frames::{write_ply, write_pvd, write_vtu, FrameData, ParticleKind};
+use crate::surface::{fluid_surface, write_obj};
 use springsph_scenes::{Frame, RunSink, RunState, RunView, Simulation, SinkError, Summary};
 use std::path::{Path, PathBuf};
 
@@ -158,6 +159,14 @@ impl RunSink for FolderSink {
         if !run.sim.bodies().is_empty() {
             let name = OutputFolder::body_frame(frame.index);
             write_body_frame(run.sim, &self.folder.root().join(name), ply, true)?;
+        }
+        if run.scene.output.surface {
+            let setup = run.sim.setup();
+            let positions = run.sim.fluid().state().positions();
+            if let Some(mesh) = fluid_surface(positions, setup.fluid_spacing, setup.rest_density)? {
+                let name = OutputFolder::surface_frame(frame.index);
+                write_obj(&self.folder.root().join(name), &mesh)?;
+            }
         }
         Ok(())
     }

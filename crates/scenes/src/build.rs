@@ -4,8 +4,10 @@
 use crate::actuation::Pulse;
 use crate::emitter::Emitter;
 use crate::error::SceneError;
+use crate::mesh_fill::{self, loaded_mesh};
 use crate::model::{
-    BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles, Scene, SceneKind,
+    BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, FixedParticles, MeshFill, Scene,
+    SceneKind,
 };
 use crate::obstacles::{in_obstacle, obstacle_walls, solids, ObstacleWalls};
 use crate::points::carve;
@@ -40,7 +42,7 @@ pub fn build(scene: &Scene) -> Result<Simulation, SceneError> {
     let obstacles = obstacle_walls(scene, &solids)?;
     let mut bodies = Vec::with_capacity(scene.bodies.len());
     for (k, settings) in scene.bodies.iter().enumerate() {
-        let (body, layout) = build_body(settings, params.gravity, &format!("bodies.{k}"))?;
+        let (body, layout) = build_body(scene, settings, params.gravity, &format!("bodies.{k}"))?;
         // Body particles sit l0/2 + d/2 from the nearest fluid particle, as at a wall.
         let before = water.len();
         carve(
@@ -236,12 +238,13 @@ fn pulse(
 /// Builds a body (scene key `key`): particles, fixed rim, springs by radius, integrator, and
 /// the scene's gravity.
 fn build_body(
+    scene: &Scene,
     settings: &BodySettings,
     gravity: [f32; 3],
     key: &str,
 ) -> Result<(SoftBody, BodyLayout), SceneError> {
     let l0 = settings.spacing;
-    let (points, rim, layout) = body_points(&settings.shape, l0)?;
+    let (points, rim, layout) = body_points(scene, &settings.shape, l0, key)?;
     let mass = shapes::particle_mass(settings.specific_gravity, l0)?;
     let mut state = BodyState::new(points, mass)?;
     match settings.fixed {
@@ -307,10 +310,12 @@ fn build_body(
 }
 
 /// A body shape's particles at spacing `l0`, its rim (the particles `sheet-rim` fixes) and
-/// its layout.
+/// its layout; a mesh's from [`Scene::meshes`] (`key` names the body in errors).
 fn body_points(
+    scene: &Scene,
     shape: &BodyShape,
     l0: f32,
+    key: &str,
 ) -> Result<(Vec<Vec3>, Vec<usize>, BodyLayout), SceneError> {
     Ok(match shape {
         BodyShape::Sheet {
@@ -345,6 +350,34 @@ fn body_points(
                 radius: *radius,
             };
             (points, rim, layout)
+        }
+        BodyShape::Mesh {
+            mesh,
+            fill,
+            scale,
+            translation,
+        } => {
+            let key = format!("{key}.shape.mesh");
+            let placed = loaded_mesh(scene, mesh, &key, *fill == MeshFill::Solid)?
+                .transformed(*scale, Vec3::from_array(*translation));
+            let (points, layout) = match fill {
+                MeshFill::Solid => {
+                    let (points, interior) = mesh_fill::solid_lattice(&placed, l0);
+                    (points, BodyLayout::Box { interior })
+                }
+                MeshFill::Shell => (mesh_fill::surface_samples(&placed, l0), BodyLayout::Surface),
+            };
+            if points.len() < 2 {
+                return Err(SceneError::InvalidValue {
+                    key,
+                    value: format!("{mesh:?}"),
+                    rule: format!(
+                        "gives {} particle(s) at the body's spacing {l0} m: a body needs at least 2 (scale it up or use a smaller spacing)",
+                        points.len()
+                    ),
+                });
+            }
+            (points, Vec::new(), layout)
         }
     })
 }

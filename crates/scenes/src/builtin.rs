@@ -31,7 +31,27 @@ const BUILTIN: &[(&str, &str)] = &[
     ("jellyfish", include_str!("../../../scenes/jellyfish.toml")),
     ("lobovsky", include_str!("../../../scenes/lobovsky.toml")),
     ("membrane", include_str!("../../../scenes/membrane.toml")),
+    (
+        "rubber-ring",
+        include_str!("../../../scenes/rubber-ring.toml"),
+    ),
 ];
+
+/// The mesh files the built-in scenes name, by the path their TOML writes (relative to
+/// `scenes/`), compiled in.
+const BUILTIN_MESHES: &[(&str, &[u8])] = &[(
+    "meshes/ring.obj",
+    include_bytes!("../../../scenes/meshes/ring.obj"),
+)];
+
+/// The bytes of mesh file `path` as a built-in scene names it (`meshes/ring.obj`), for
+/// `springsph_io` to read; `None` for a path no built-in scene uses.
+pub fn builtin_mesh_file(path: &str) -> Option<&'static [u8]> {
+    BUILTIN_MESHES
+        .iter()
+        .find(|(p, _)| *p == path)
+        .map(|(_, bytes)| *bytes)
+}
 
 /// Names of the built-in scenes, in alphabetical order.
 pub fn builtin_names() -> Vec<&'static str> {

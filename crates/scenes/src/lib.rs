@@ -58,6 +58,7 @@ mod emitter;
 mod error;
 pub mod experiments;
 mod mesh;
+mod mesh_fill;
 pub mod metrics;
 mod model;
 mod obstacles;
@@ -73,13 +74,13 @@ mod variants;
 
 pub use actuation::Pulse;
 pub use build::build;
-pub use builtin::{builtin, builtin_names, builtin_text};
+pub use builtin::{builtin, builtin_mesh_file, builtin_names, builtin_text};
 pub use emitter::Emitter;
 pub use error::SceneError;
 pub use mesh::{unit_cube, TriangleMesh};
 pub use model::{
     BlockSettings, BodyIntegrator, BodySettings, BodyShape, BodyVolumeModel, ColorBy,
-    CouplingSettings, EmitterSettings, FixedParticles, HeightGauge, MaterialSettings,
+    CouplingSettings, EmitterSettings, FixedParticles, HeightGauge, MaterialSettings, MeshFill,
     ObstacleSettings, OutputSettings, PressureSensor, ProbeSettings, PulseSettings, RenderSettings,
     Scene, SceneKind, TankSettings,
 };

@@ -119,6 +119,20 @@ impl TriangleMesh {
         self.winding_number(p).abs() > 0.5
     }
 
+    /// The volume (m³) a closed surface encloses: the divergence theorem's sum of the signed
+    /// tetrahedra from the origin to each triangle, made positive (either orientation).
+    pub fn volume(&self) -> f64 {
+        let signed: f64 = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.vertices[i as usize].as_dvec3());
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum();
+        signed.abs()
+    }
+
     /// The distance (m) from `p` to the nearest point of the surface.
     pub fn distance(&self, p: Vec3) -> f32 {
         let p = p.as_dvec3();
@@ -216,6 +230,7 @@ mod tests {
         assert!((cube.distance(Vec3::new(0.5, 0.5, 0.2)) - 0.2).abs() < 1e-6);
         assert!((cube.distance(Vec3::new(2.0, 0.5, 0.5)) - 1.0).abs() < 1e-6);
         assert!((cube.distance(Vec3::new(2.0, 2.0, 0.5)) - 2f32.sqrt()).abs() < 1e-6);
+        assert!((cube.volume() - 1.0).abs() < 1e-12);
         let moved = cube.transformed(2.0, Vec3::X);
         assert_eq!(moved.bounds(), (Vec3::X, Vec3::new(3.0, 2.0, 2.0)));
     }

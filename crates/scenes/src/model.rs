@@ -37,9 +37,11 @@ pub enum SceneKind {
     BoxDrop,
 }
 
-/// Layout of a body's particles.
+/// Layout of a body's particles. In TOML one of `shape.sheet = { … }`, `shape.box = { … }`,
+/// `shape.bell = { … }`, or `shape = { mesh = "F.obj", fill = "solid" }` with optional
+/// `scale` and `translation`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(try_from = "ShapeKeys", into = "ShapeKeys")]
 pub enum BodyShape {
     /// A horizontal sheet of `nx × nz` particles and `layers` layers from corner `min`.
     Sheet {
@@ -68,6 +70,156 @@ pub enum BodyShape {
         /// Radius (m).
         radius: f32,
     },
+    /// A body from a triangle mesh (`.obj` or `.stl`), scaled by `scale` about the origin
+    /// and then moved by `translation`, filled as `fill` says.
+    Mesh {
+        /// The mesh file, relative to the scene file (its triangles are read into
+        /// [`Scene::meshes`] by `springsph_io::load_meshes`).
+        mesh: String,
+        /// Solid lattice or surface sheet.
+        fill: MeshFill,
+        /// Scale factor of the mesh's coordinates.
+        scale: f32,
+        /// Offset added after scaling (m).
+        translation: [f32; 3],
+    },
+}
+
+/// How a mesh body is filled with particles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshFill {
+    /// The body's cubic lattice at its spacing, every lattice point inside the surface (the
+    /// generalised winding number above 1/2, which tolerates small gaps and a few flipped
+    /// triangles); the mesh must be closed.
+    Solid,
+    /// The surface sampled into a sheet one particle thick, neighbours about one spacing
+    /// apart (a maximal Poisson-disk sampling); the mesh may be open.
+    Shell,
+}
+
+/// The TOML form of [`BodyShape`]: exactly one of `sheet`, `box`, `bell` and `mesh`.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShapeKeys {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    sheet: Option<SheetKeys>,
+    #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
+    lattice: Option<BoxKeys>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bell: Option<BellKeys>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    mesh: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    fill: Option<MeshFill>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    scale: Option<f32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    translation: Option<[f32; 3]>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SheetKeys {
+    min: [f32; 3],
+    nx: usize,
+    nz: usize,
+    layers: usize,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoxKeys {
+    min: [f32; 3],
+    counts: [usize; 3],
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BellKeys {
+    centre: [f32; 3],
+    radius: f32,
+}
+
+impl TryFrom<ShapeKeys> for BodyShape {
+    type Error = String;
+
+    fn try_from(keys: ShapeKeys) -> Result<Self, String> {
+        let mesh_keys = keys.fill.is_some() || keys.scale.is_some() || keys.translation.is_some();
+        let shape = match (keys.sheet, keys.lattice, keys.bell, keys.mesh) {
+            (Some(s), None, None, None) if !mesh_keys => BodyShape::Sheet {
+                min: s.min,
+                nx: s.nx,
+                nz: s.nz,
+                layers: s.layers,
+            },
+            (None, Some(b), None, None) if !mesh_keys => BodyShape::Box {
+                min: b.min,
+                counts: b.counts,
+            },
+            (None, None, Some(b), None) if !mesh_keys => BodyShape::Bell {
+                centre: b.centre,
+                radius: b.radius,
+            },
+            (None, None, None, Some(mesh)) => BodyShape::Mesh {
+                mesh,
+                fill: keys.fill.ok_or(
+                    "shape: a mesh body needs fill = \"solid\" or fill = \"shell\"".to_string(),
+                )?,
+                scale: keys.scale.unwrap_or(1.0),
+                translation: keys.translation.unwrap_or([0.0; 3]),
+            },
+            (None, None, None, None) => {
+                return Err("shape: needs one of sheet, box, bell or mesh = \"FILE\"".to_string())
+            }
+            (_, _, _, None) if mesh_keys => {
+                return Err("shape: fill, scale and translation belong to mesh = \"FILE\"".into())
+            }
+            _ => return Err("shape: give only one of sheet, box, bell and mesh".into()),
+        };
+        Ok(shape)
+    }
+}
+
+impl From<BodyShape> for ShapeKeys {
+    fn from(shape: BodyShape) -> Self {
+        match shape {
+            BodyShape::Sheet {
+                min,
+                nx,
+                nz,
+                layers,
+            } => ShapeKeys {
+                sheet: Some(SheetKeys {
+                    min,
+                    nx,
+                    nz,
+                    layers,
+                }),
+                ..Default::default()
+            },
+            BodyShape::Box { min, counts } => ShapeKeys {
+                lattice: Some(BoxKeys { min, counts }),
+                ..Default::default()
+            },
+            BodyShape::Bell { centre, radius } => ShapeKeys {
+                bell: Some(BellKeys { centre, radius }),
+                ..Default::default()
+            },
+            BodyShape::Mesh {
+                mesh,
+                fill,
+                scale,
+                translation,
+            } => ShapeKeys {
+                mesh: Some(mesh),
+                fill: Some(fill),
+                scale: Some(scale),
+                translation: Some(translation),
+                ..Default::default()
+            },
+        }
+    }
 }
 
 /// Periodic contraction of a bell: each spring's rest length is
@@ -242,6 +394,10 @@ pub struct OutputSettings {
     /// PNG pictures of the run (`renders/*.png` and `contact_sheet.png`), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub render: Option<RenderSettings>,
+    /// Also write the fluid's surface per frame as a triangle mesh (`frames/surface_*.obj`,
+    /// splashsurf's marching cubes; with `frames`).
+    #[serde(default)]
+    pub surface: bool,
     /// Probe samples per simulated second (`probes.csv`; see `[[probes]]`).
     #[serde(default = "default_probe_rate")]
     pub probe_rate: f64,
@@ -417,7 +573,7 @@ pub struct Scene {
     /// Gauges that measure water height and pressure (`[[probes]]`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub probes: Vec<ProbeSettings>,
-    /// The meshes the obstacles name, by the path as written (not part of the TOML: filled by
+    /// The meshes the obstacles and bodies name, by the path as written (not part of the TOML: filled by
     /// `springsph_io::load_meshes`, kept in checkpoints).
     #[serde(skip)]
     pub meshes: BTreeMap<String, TriangleMesh>,

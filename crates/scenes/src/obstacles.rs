@@ -3,6 +3,7 @@
 
 use crate::error::SceneError;
 use crate::mesh::TriangleMesh;
+use crate::mesh_fill::loaded_mesh;
 use crate::model::Scene;
 use crate::points::PointGrid;
 use glam::Vec3;
@@ -61,24 +62,7 @@ pub(crate) fn solids(scene: &Scene) -> Result<Vec<Solid>, SceneError> {
         let solid = match (&o.bounds, &o.mesh) {
             (Some(b), None) => Solid::Box(Vec3::from_array(b.min), Vec3::from_array(b.max)),
             (None, Some(path)) => {
-                let key = format!("obstacles.{k}.mesh");
-                let Some(mesh) = scene.meshes.get(path) else {
-                    return Err(SceneError::InvalidValue {
-                        key,
-                        value: format!("{path:?}"),
-                        rule: "was not loaded: read it with springsph_io::load_meshes (or put it in Scene::meshes)".into(),
-                    });
-                };
-                let open = mesh.open_edges();
-                if open > 0 {
-                    return Err(SceneError::InvalidValue {
-                        key,
-                        value: format!("{path:?}"),
-                        rule: format!(
-                            "is not a closed surface: {open} edges are not shared by exactly two triangles"
-                        ),
-                    });
-                }
+                let mesh = loaded_mesh(scene, path, &format!("obstacles.{k}.mesh"), true)?;
                 Solid::Mesh(mesh.transformed(o.scale, Vec3::from_array(o.translation)))
             }
             _ => {

@@ -27,6 +27,7 @@ impl Scene {
     /// A copy with `key.path=value` applied. The key must exist (a body is `bodies.K`, K from
     /// 0); the value is parsed as TOML (a bare word that is not valid TOML is taken as a
     /// string), and integers are accepted where a float is expected. One assignment per call.
+    /// The meshes read into [`Scene::meshes`] are kept.
     pub fn with_override(&self, assignment: &str) -> Result<Self, SceneError> {
         let (key, raw) = assignment
             .split_once('=')
@@ -53,8 +54,13 @@ impl Scene {
             value = toml::Value::Float(*i as f64);
         }
         *node = value;
-        root.try_into()
-            .map_err(|e: toml::de::Error| SceneError::Invalid(format!("`{key}`: {}", e.message())))
+        let mut scene: Scene = root.try_into().map_err(|e: toml::de::Error| {
+            SceneError::Invalid(format!("`{key}`: {}", e.message()))
+        })?;
+        // The meshes are no TOML keys; those read so far stay (a mesh an override newly
+        // names is read by `springsph_io::load_meshes`).
+        scene.meshes = self.meshes.clone();
+        Ok(scene)
     }
 }
 

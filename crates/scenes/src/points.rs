@@ -2,11 +2,13 @@
 //! centroid, and carving a body's room out of the water.
 
 use glam::Vec3;
+use std::borrow::Cow;
 use std::collections::HashMap;
 
-/// A hash grid over a few thousand points for nearest-point queries.
+/// A hash grid over a few thousand points for nearest-point queries, built over borrowed
+/// points or grown one point at a time.
 pub(crate) struct PointGrid<'a> {
-    points: &'a [Vec3],
+    points: Cow<'a, [Vec3]>,
     cell: f32,
     bins: HashMap<(i32, i32, i32), Vec<u32>>,
 }
@@ -18,7 +20,35 @@ impl<'a> PointGrid<'a> {
         for (k, p) in points.iter().enumerate() {
             bins.entry(Self::key(*p, cell)).or_default().push(k as u32);
         }
-        Self { points, cell, bins }
+        Self {
+            points: Cow::Borrowed(points),
+            cell,
+            bins,
+        }
+    }
+
+    /// An empty grid of cubes of side `cell`, to [`push`](Self::push) points into.
+    pub(crate) fn empty(cell: f32) -> Self {
+        Self {
+            points: Cow::Owned(Vec::new()),
+            cell,
+            bins: HashMap::new(),
+        }
+    }
+
+    /// Adds `p` as the next point.
+    pub(crate) fn push(&mut self, p: Vec3) {
+        let k = self.points.len() as u32;
+        self.points.to_mut().push(p);
+        self.bins
+            .entry(Self::key(p, self.cell))
+            .or_default()
+            .push(k);
+    }
+
+    /// The points, in the order given.
+    pub(crate) fn into_points(self) -> Vec<Vec3> {
+        self.points.into_owned()
     }
 
     fn key(p: Vec3, cell: f32) -> (i32, i32, i32) {
@@ -84,6 +114,14 @@ mod tests {
         assert_eq!(grid.nearest(Vec3::new(0.2, 0.0, 0.0)).map(|n| n.0), Some(1));
         assert_eq!(grid.nearest(Vec3::new(0.1, 0.0, 0.0)).map(|n| n.0), Some(0));
         assert!(grid.nearest(Vec3::new(-2.0, 0.0, 0.0)).is_none());
+        let mut grown = PointGrid::empty(0.5);
+        grown.push(Vec3::ZERO);
+        grown.push(Vec3::new(0.3, 0.0, 0.0));
+        assert_eq!(
+            grown.nearest(Vec3::new(0.2, 0.0, 0.0)).map(|n| n.0),
+            Some(1)
+        );
+        assert_eq!(grown.into_points().len(), 2);
         let mut fluid = vec![Vec3::new(0.05, 0.0, 0.0), Vec3::new(3.0, 0.0, 0.0)];
         carve(&mut fluid, &points, 0.1);
         assert_eq!(fluid, [Vec3::new(3.0, 0.0, 0.0)]);

@@ -11,7 +11,8 @@ use springsph_softbody::{SoftBody, Springs};
 /// What the metrics need to know of a body's layout.
 #[derive(Debug, Clone, PartialEq)]
 pub enum BodyLayout {
-    /// A solid lattice: which particles are interior (on no face).
+    /// A solid lattice (a box, or a mesh with `fill = "solid"`): which particles are
+    /// interior (all six lattice neighbours in the body).
     Box {
         /// Per particle: interior or not.
         interior: Vec<bool>,
@@ -25,6 +26,9 @@ pub enum BodyLayout {
     },
     /// A sheet (membrane).
     Sheet,
+    /// A mesh's surface sampled into a sheet (`fill = "shell"`): it has no lattice to tell
+    /// inside from outside, so fluid on its wrong side is not counted.
+    Surface,
 }
 
 /// Scene quantities fixed when the scene is built.

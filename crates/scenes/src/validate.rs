@@ -5,8 +5,8 @@
 
 use crate::error::SceneError;
 use crate::model::{
-    BodySettings, BodyShape, CouplingSettings, EmitterSettings, FixedParticles, RenderSettings,
-    Scene, TankSettings,
+    BodySettings, BodyShape, CouplingSettings, EmitterSettings, FixedParticles, MeshFill,
+    RenderSettings, Scene, TankSettings,
 };
 use glam::Vec3;
 use springsph_fluid::{FluidError, TimeStepPolicy};
@@ -108,7 +108,7 @@ impl Scene {
         }
         let mut total = validate_tank_and_water(self)?;
         for (k, body) in self.bodies.iter().enumerate() {
-            total += validate_body(body, &self.tank, &format!("bodies.{k}"))?;
+            total += validate_body(self, body, &format!("bodies.{k}"))?;
         }
         for (k, emitter) in self.emitters.iter().enumerate() {
             total += validate_emitter(emitter, &self.tank, d, &format!("emitters.{k}"))?;
@@ -298,7 +298,8 @@ fn validate_tank_and_water(scene: &Scene) -> Result<f64, SceneError> {
 
 /// The body at scene key `key` (`bodies.K`): its own values, its extent inside the tank and its
 /// pulse; returns about how many particles it has.
-fn validate_body(body: &BodySettings, tank: &TankSettings, key: &str) -> Result<f64, SceneError> {
+fn validate_body(scene: &Scene, body: &BodySettings, key: &str) -> Result<f64, SceneError> {
+    let tank = &scene.tank;
     let k = |name: &str| format!("{key}.{name}");
     positive(&k("spacing"), f64::from(body.spacing))?;
     positive(&k("specific_gravity"), f64::from(body.specific_gravity))?;
@@ -320,7 +321,7 @@ fn validate_body(body: &BodySettings, tank: &TankSettings, key: &str) -> Result<
             return Err(invalid(&k("fixed.above"), height, "must be finite (m)"));
         }
     }
-    let (lo, hi, count) = body_extent(&body.shape, body.spacing, key)?;
+    let (lo, hi, count) = body_extent(scene, &body.shape, body.spacing, key)?;
     if !inside(lo, hi, tank.min, tank.max) {
         return Err(invalid(
             &k("shape"),
@@ -356,6 +357,7 @@ fn validate_body(body: &BodySettings, tank: &TankSettings, key: &str) -> Result<
 
 /// The bounding box of a body's particle centres and about how many particles it has.
 fn body_extent(
+    scene: &Scene,
     shape: &BodyShape,
     l0: f32,
     key: &str,
@@ -412,6 +414,37 @@ fn body_extent(
             let hi = [centre[0] + radius, centre[1] + radius, centre[2] + radius];
             let r = f64::from(*radius / l0);
             Ok((lo, hi, 2.0 * std::f64::consts::PI * r * r))
+        }
+        BodyShape::Mesh {
+            mesh,
+            fill,
+            scale,
+            translation,
+        } => {
+            if mesh.trim().is_empty() {
+                return Err(invalid(
+                    &k("shape.mesh"),
+                    "\"\"",
+                    "must name an .obj or .stl file",
+                ));
+            }
+            positive(&k("shape.scale"), f64::from(*scale))?;
+            finite3(&k("shape.translation"), *translation)?;
+            // Its size is known once the mesh is read (building refuses an unread one).
+            let Some(loaded) = scene.meshes.get(mesh) else {
+                return Ok((scene.tank.min, scene.tank.max, 0.0));
+            };
+            let (lo, hi) = loaded
+                .transformed(*scale, Vec3::from_array(*translation))
+                .bounds();
+            let size = (hi - lo) / l0 + Vec3::ONE;
+            let count = match fill {
+                MeshFill::Solid => f64::from(size.x) * f64::from(size.y) * f64::from(size.z),
+                MeshFill::Shell => {
+                    2.0 * f64::from(size.x * size.y + size.y * size.z + size.z * size.x)
+                }
+            };
+            Ok((lo.to_array(), hi.to_array(), count))
         }
     }
 }
@@ -492,11 +525,16 @@ fn validate_material(body: &BodySettings, key: &str) -> Result<(), SceneError> {
             ));
         }
     }
-    if matches!(body.shape, BodyShape::Bell { .. }) {
+    let lattice = match &body.shape {
+        BodyShape::Bell { .. } => false,
+        BodyShape::Mesh { fill, .. } => *fill == MeshFill::Solid,
+        BodyShape::Sheet { .. } | BodyShape::Box { .. } => true,
+    };
+    if !lattice {
         return Err(invalid(
             &k("material"),
             "a material",
-            "needs a box or sheet (a cubic lattice): a bell's springs take stiffness and damping",
+            "needs a box, a sheet or a solid mesh (a cubic lattice): a bell's or a shell's springs take stiffness and damping",
         ));
     }
     positive(&k("material.youngs_modulus"), m.youngs_modulus)?;

@@ -89,6 +89,7 @@ impl BodyMetrics {
             BodyLayout::Box { interior } => inside_solid(fluid, positions, interior, l0),
             BodyLayout::Bell { .. } => self.crossings[k].as_ref().map_or(0, BellCrossings::crossed),
             BodyLayout::Sheet => below_membrane(fluid, positions, l0),
+            BodyLayout::Surface => 0,
         }
     }
 
