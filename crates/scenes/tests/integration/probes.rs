@@ -4,8 +4,7 @@
 use springsph_scenes::metrics::{ProbeKind, ProbeMetrics};
 use springsph_scenes::{run, Finished, RunOptions, Scene};
 
-mod common;
-use common::{assert_refused, builtin_with, KeepProbes};
+use crate::common::{assert_refused, builtin_with, KeepProbes};
 
 /// The built-in `hydrostatic` column (0.2 m deep, d = 1 cm, 1 s with 0.4 s of settling) with
 /// gauges and sensors, without frames.

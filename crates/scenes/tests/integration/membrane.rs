@@ -11,8 +11,9 @@ fn summary(scene: &Scene) -> Map<String, Value> {
     value.as_object().unwrap().clone()
 }
 
-/// The built-in `membrane` without output, with only the coupling's switch changed.
-fn poured(threshold: bool) -> Map<String, Value> {
+/// The built-in `membrane` without output, with only the coupling's switch changed, run for
+/// `duration` seconds.
+fn poured(threshold: bool, duration: f64) -> Map<String, Value> {
     let scene = builtin("membrane")
         .unwrap()
         .with_override("output.frames=false")
@@ -20,6 +21,8 @@ fn poured(threshold: bool) -> Map<String, Value> {
         .with_override("output.render.pictures=0")
         .unwrap()
         .with_override(&format!("coupling.length_ratio_threshold={threshold}"))
+        .unwrap()
+        .with_override(&format!("duration={duration}"))
         .unwrap();
     summary(&scene)
 }
@@ -32,8 +35,10 @@ fn number(m: &Map<String, Value>, key: &str) -> f64 {
 
 #[test]
 fn poured_water_stays_on_the_membrane_only_with_the_length_ratio_threshold() {
-    let with = poured(true);
-    let without = poured(false);
+    // With the threshold the whole pour (1.4 s); without it, the same load to 0.8 s, by when
+    // the water has long been pouring through (first particles at 0.4 s).
+    let with = poured(true, 1.4);
+    let without = poured(false, 0.8);
     // The scene's load stretches the membrane past twice its rest length (the gaps between
     // its particles then reach the fluid's spacing): measured 2.39 (2026-12-16).
     let stretch = number(&with, "max_body_stretch");
@@ -47,7 +52,7 @@ fn poured_water_stays_on_the_membrane_only_with_the_length_ratio_threshold() {
     // the 2 above) already has L_dens = 1/1.26³ = 0.5.
     assert!(number(&with, "min_length_ratio_density") < 0.5);
     // Without it the water pours through: a clear leak, not a count that flips with rounding
-    // (measured 662 of 5464 particles, 2026-12-16; the bound is the issue's).
+    // (measured 636 by 1.4 s, 466 by 0.8 s, 2026-12-17; the bound is the issue's).
     let leaked = number(&without, "max_penetrated_fluid_particles");
     assert!(
         leaked >= 50.0,

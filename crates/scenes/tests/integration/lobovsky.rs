@@ -4,9 +4,7 @@
 use springsph_scenes::experiments::lobovsky_sensor2;
 use springsph_scenes::{run, RunOptions};
 
-#[allow(dead_code)] // each test file uses a part of it
-mod common;
-use common::{builtin_with, KeepProbes};
+use crate::common::{builtin_with, KeepProbes};
 
 #[test]
 fn the_dam_break_reaches_the_downstream_wall_when_the_experiment_does() {

@@ -4,8 +4,7 @@
 use glam::Vec3;
 use springsph_scenes::{build, run, Finished, RunOptions, RunSink, RunView, Scene};
 
-mod common;
-use common::{assert_refused, builtin_with, KeepProbes};
+use crate::common::{assert_refused, builtin_with, KeepProbes};
 
 /// The built-in `hydrostatic` column (0.2 m deep, 0.1 m square, d = 1 cm) with a block
 /// 4 × 8 × 4 cm on the floor in its middle, a gauge over it and sensors on its faces.

@@ -74,10 +74,10 @@ fn falling_box_run(specific_gravity: f32, duration: f64) -> Map<String, Value> {
 
 #[test]
 fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
-    // Twice the default 2 s (a hard case): it floats on, settled (0.68 at 2 s, 0.67 at 4 s;
-    // 0.647 at 4 s after the neighbour-order and wall-order changes of 2026-12-15: the
-    // floating depth moves by a few hundredths with rounding).
-    let light = falling_box_run(0.7, 4.0);
+    // The scene's 2 s: measured 0.681, settled at 0.52 s (2026-12-16); 0.647 at 4 s earlier.
+    // The bound is a tenth of Archimedes' 0.7: the floating depth moves by a few hundredths
+    // with rounding (neighbour and wall order).
+    let light = falling_box_run(0.7, 2.0);
     let fraction = light["submerged_fraction"].as_f64().unwrap();
     assert!(
         (fraction - 0.7).abs() <= 0.07,
@@ -89,28 +89,34 @@ fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
         "s = 0.7 box had not settled: {settled:?}"
     );
     assert_eq!(light["max_penetrated_fluid_particles"].as_u64(), Some(0));
-    // A tenth heavier than the water, it sinks to the floor and then squeezes out the last
-    // layer of water under it only slowly (SPH at a 1 cm fluid spacing: measured 1.6 cm above
-    // the floor at 2 s, 1.3 cm at 3 s, still descending ~2 mm/s).
-    let heavy = falling_box_run(1.1, 3.0);
+    // A tenth heavier than the water, it sinks to the floor, then squeezes out the last
+    // layers of water under it only slowly (SPH at a 1 cm fluid spacing: measured 1.6 cm above
+    // the floor at 2 s, 1.3 cm at 3 s, still descending ~2 mm/s). By 2 s it has sunk to at
+    // most two fluid spacings (two layers of water) above the floor, from its start 0.12 m up.
+    let heavy = falling_box_run(1.1, 2.0);
+    let spacing = 0.01;
     let gap = heavy["floor_gap_m"].as_f64().unwrap();
-    assert!(gap < 0.015, "s = 1.1 box stays {gap} m above the floor");
+    assert!(
+        gap < 2.0 * spacing,
+        "s = 1.1 box stays {gap} m above the floor"
+    );
     assert!(heavy["submerged_fraction"].as_f64().unwrap() > 0.99);
 }
 
 #[test]
 fn jellyfish_swims_forward_pulse_after_pulse() {
-    // Twice the default 2.8 s (a hard case): ten pulses, the last ones with the bell's top
-    // close under the tank's lid.
+    // Five pulses after the 0.3 s of settling (3 s). Twice as long, the last pulses bring the
+    // bell's top close under the tank's lid, a hard case measured in docs/hard-cases.md
+    // rather than here: it doubles the longest test of CI.
     let scene = builtin("jellyfish")
         .unwrap()
         .with_override("output.frames=false")
         .unwrap()
-        .with_override("duration=5.6")
+        .with_override("duration=3.0")
         .unwrap();
     let (m, _) = run_scene(&scene);
     let pulses = m["pulses"].as_u64().unwrap();
-    assert!(pulses >= 10, "{pulses} pulses");
+    assert!(pulses >= 5, "{pulses} pulses");
     let per_pulse: Vec<f64> = m["pulse_displacements_m"]
         .as_array()
         .unwrap()

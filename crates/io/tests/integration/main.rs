@@ -1,0 +1,6 @@
+//! The integration tests of springsph-io, one module per concern, in one test binary (one
+//! link instead of one per file: the release build's thin LTO makes each link cost a minute).
+
+mod mesh_bodies;
+mod meshes;
+mod surface;
