@@ -106,8 +106,9 @@ fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
 #[test]
 fn jellyfish_swims_forward_pulse_after_pulse() {
     // Five pulses after the 0.3 s of settling (3 s). Twice as long, the last pulses bring the
-    // bell's top close under the tank's lid, a hard case measured in docs/hard-cases.md
-    // rather than here: it doubles the longest test of CI.
+    // bell's top close under the tank's lid, a hard case this test ran until 2026-12-17 (0
+    // crossed over ten pulses); it doubled CI's longest test, so it is now run by hand:
+    // `springsph run jellyfish --set duration=5.6`.
     let scene = builtin("jellyfish")
         .unwrap()
         .with_override("output.frames=false")
