@@ -53,6 +53,18 @@ fn neighbors(c: &mut Criterion) {
                 b.iter(|| search.update(&[&sets[next()]]).unwrap())
             });
         }
+        {
+            // With a Verlet skin of 0.2 radius and moves far below it: every update filters
+            // the candidate lists by the current distances and never rescans the grid.
+            let mut search = NeighborSearch::new(RADIUS).unwrap();
+            let s = search.add_set();
+            search.enable_search(s, &[s]).unwrap();
+            search.set_skin(0.2 * RADIUS).unwrap();
+            search.update(&[&points]).unwrap();
+            group.bench_with_input(BenchmarkId::new("skin-filter", n), &sets, |b, sets| {
+                b.iter(|| search.update(&[&sets[next()]]).unwrap())
+            });
+        }
         for filtered in [false, true] {
             let mut search = NeighborSearch::new(RADIUS).unwrap();
             let s = search.add_set();

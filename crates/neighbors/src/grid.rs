@@ -3,7 +3,7 @@
 use crate::error::SearchError;
 use crate::points::distance2;
 use crate::points::first_non_finite;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 /// Cells per search radius along an axis. One: cells a radius wide, up to 9 rows of 3 cells
@@ -249,7 +249,9 @@ pub(crate) struct BucketTable {
     /// `starts[b]..starts[b + 1]` is bucket `b` in the sorted arrays.
     starts: Vec<u32>,
     sorted_index: Vec<u32>,
-    sorted_pos: Vec<Vec3>,
+    /// The sorted points' coordinates by axis (x, y, z), so the scan loads four candidates'
+    /// coordinates as one lane each.
+    sorted_xyz: [Vec<f32>; 3],
     buckets: Vec<u32>,
 }
 
@@ -327,12 +329,13 @@ impl BucketTable {
     /// True when `positions` are exactly the points binned last time (a static set, such as
     /// walls), so a rebuild in the same geometry would change nothing.
     pub(crate) fn holds(&self, positions: &[Vec3]) -> bool {
-        positions.len() == self.sorted_pos.len()
+        let [xs, ys, zs] = &self.sorted_xyz;
+        positions.len() == self.sorted_index.len()
             && self
                 .sorted_index
                 .par_iter()
-                .zip(self.sorted_pos.par_iter())
-                .all(|(&i, &q)| positions[i as usize] == q)
+                .enumerate()
+                .all(|(k, &i)| positions[i as usize] == Vec3::new(xs[k], ys[k], zs[k]))
     }
 
     /// Bins `positions` (already checked finite and inside `g`) by counting sort.
@@ -373,13 +376,17 @@ impl BucketTable {
             *s = running;
         }
         self.sorted_index.resize(n, 0);
-        self.sorted_pos.resize(n, Vec3::ZERO);
+        for axis in &mut self.sorted_xyz {
+            axis.resize(n, 0.0);
+        }
+        let [xs, ys, zs] = &mut self.sorted_xyz;
         for i in (0..n).rev() {
             let b = buckets[i] as usize;
             self.starts[b] -= 1;
             let slot = self.starts[b] as usize;
             self.sorted_index[slot] = i as u32;
-            self.sorted_pos[slot] = positions[i];
+            let p = positions[i];
+            (xs[slot], ys[slot], zs[slot]) = (p.x, p.y, p.z);
         }
         self.starts[table_len] = n as u32;
         self.buckets = buckets;
@@ -469,15 +476,115 @@ impl BucketTable {
             out.resize(2 * (*used + candidates), 0);
         }
         let radius2 = g.radius2;
-        let mut write = *used;
+        // A local slice of exactly the room needed, so the loop keeps its pointer and bound
+        // in registers instead of reloading the `Vec` after every store.
+        let room = &mut out[*used..*used + candidates];
+        let [xs, ys, zs] = &self.sorted_xyz;
+        let mut write = 0;
         for (start, end) in ranges {
-            let candidates = &self.sorted_pos[start..end];
-            let ids = &self.sorted_index[start..end];
-            for (q, &j) in candidates.iter().zip(ids) {
-                out[write] = j;
-                write += usize::from((distance2(p, *q) < radius2) & (j != skip));
-            }
+            write = scan_range(
+                p,
+                radius2,
+                skip,
+                [&xs[start..end], &ys[start..end], &zs[start..end]],
+                &self.sorted_index[start..end],
+                room,
+                write,
+            );
         }
-        *used = write;
+        *used += write;
+    }
+}
+
+/// Appends the `ids` of the candidates at `xyz` strictly closer than `√radius2` to `p` (and
+/// not `skip`) to `room` from `write` on, in order; returns the new end. Four candidates at a
+/// time: their squared distances in `Vec4` lanes, each lane rounded exactly as
+/// [`distance2`] rounds one pair (the same operations in the same order), then kept or not
+/// lane by lane; the rest one by one.
+#[inline(always)]
+fn scan_range(
+    p: Vec3,
+    radius2: f32,
+    skip: u32,
+    xyz: [&[f32]; 3],
+    ids: &[u32],
+    room: &mut [u32],
+    mut write: usize,
+) -> usize {
+    let [xs, ys, zs] = xyz;
+    let n = ids.len();
+    let (xs, ys, zs) = (&xs[..n], &ys[..n], &zs[..n]);
+    let whole = n & !3;
+    let (px, py, pz) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
+    let r2 = Vec4::splat(radius2);
+    for k in (0..whole).step_by(4) {
+        let dx = px - Vec4::from_slice(&xs[k..k + 4]);
+        let dy = py - Vec4::from_slice(&ys[k..k + 4]);
+        let dz = pz - Vec4::from_slice(&zs[k..k + 4]);
+        let inside = (dx * dx + dy * dy + dz * dz).cmplt(r2).bitmask();
+        for lane in 0..4 {
+            let j = ids[k + lane];
+            room[write] = j;
+            write += ((inside >> lane) & 1) as usize & usize::from(j != skip);
+        }
+    }
+    for k in whole..n {
+        let j = ids[k];
+        room[write] = j;
+        let q = Vec3::new(xs[k], ys[k], zs[k]);
+        write += usize::from((distance2(p, q) < radius2) & (j != skip));
+    }
+    write
+}
+
+#[cfg(test)]
+mod lane_tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The one-pair form `scan_range` must equal, candidate for candidate.
+    fn scan_one_by_one(p: Vec3, radius2: f32, skip: u32, points: &[Vec3], ids: &[u32]) -> Vec<u32> {
+        points
+            .iter()
+            .zip(ids)
+            .filter(|&(&q, &j)| distance2(p, q) < radius2 && j != skip)
+            .map(|(_, &j)| j)
+            .collect()
+    }
+
+    proptest! {
+        /// Candidates on a sphere of the radius, scaled by factors within a few ulps of 1, so
+        /// that the `<` test is decided by the last bit of the rounding: the four-lane scan
+        /// keeps exactly the candidates the one-pair test keeps, for every remainder length.
+        #[test]
+        fn four_lane_scan_keeps_what_the_one_pair_test_keeps(
+            centre in prop::array::uniform3(-10.0f32..10.0),
+            radius in 0.01f32..1.0,
+            dirs in prop::collection::vec((prop::array::uniform3(-1.0f32..1.0), -4i32..=4), 0..23),
+            skip in 0u32..24,
+        ) {
+            let p = Vec3::from_array(centre);
+            let points: Vec<Vec3> = dirs
+                .iter()
+                .map(|&(d, ulps)| {
+                    let d = Vec3::from_array(d).normalize_or(Vec3::X);
+                    let scale = f32::from_bits((1.0f32.to_bits() as i32 + ulps) as u32);
+                    p + d * (radius * scale)
+                })
+                .collect();
+            let ids: Vec<u32> = (0..points.len() as u32).collect();
+            let xyz: [Vec<f32>; 3] = [
+                points.iter().map(|q| q.x).collect(),
+                points.iter().map(|q| q.y).collect(),
+                points.iter().map(|q| q.z).collect(),
+            ];
+            let radius2 = radius * radius;
+            let mut room = vec![u32::MAX; points.len() + 1];
+            room[0] = 7;
+            let end = scan_range(p, radius2, skip, [&xyz[0], &xyz[1], &xyz[2]], &ids, &mut room[1..], 0);
+            let expected = scan_one_by_one(p, radius2, skip, &points, &ids);
+            prop_assert_eq!(&room[1..1 + end], &expected[..]);
+            prop_assert_eq!(room[0], 7);
+        }
     }
 }

@@ -412,13 +412,14 @@ impl NeighborSearch {
                 if buffer.indices.len() < span.len() {
                     buffer.indices.resize(span.len(), 0);
                 }
+                let out = &mut buffer.indices[..span.len()];
+                let all = &candidates.indices()[span.clone()];
+                let rows = &offsets[first..=first + points.len()];
                 let mut write = 0;
-                for (k, &p) in points.iter().enumerate() {
+                for (row, &p) in rows.windows(2).zip(points) {
                     let start = write;
-                    for &j in candidates.neighbors(first + k) {
-                        buffer.indices[write] = j;
-                        write += usize::from(distance2(p, target[j as usize]) < radius2);
-                    }
+                    let row = &all[row[0] - span.start..row[1] - span.start];
+                    write = keep_within(p, row, target, radius2, out, write);
                     buffer.counts.push((write - start) as u32);
                 }
                 buffer.used = write;
@@ -569,6 +570,28 @@ pub fn cell_order_of(positions: &[Vec3], radius: f32) -> Result<Permutation, Sea
 
 /// The two largest squared moves seen (0 when fewer). Order-independent, so a parallel
 /// reduction gives the same result for any split.
+/// Copies the candidates `row` strictly closer than `√radius2` to `p` into `out` from
+/// `write` on, in order; returns the new end. Local slices, so the loop keeps its bounds and
+/// pointers in registers (the candidates are checked against `out` once, up front).
+#[inline(always)]
+fn keep_within(
+    p: Vec3,
+    row: &[u32],
+    target: &[Vec3],
+    radius2: f32,
+    out: &mut [u32],
+    mut write: usize,
+) -> usize {
+    let out = &mut out[write..write + row.len()];
+    let mut kept = 0;
+    for &j in row {
+        out[kept] = j;
+        kept += usize::from(distance2(p, target[j as usize]) < radius2);
+    }
+    write += kept;
+    write
+}
+
 #[derive(Debug, Clone, Copy, Default)]
 struct Top2 {
     first: f32,
