@@ -286,8 +286,9 @@ impl NeighborSearch {
             if rescan {
                 self.candidates_valid = false;
                 self.scan_grid(positions, self.scan_radius(), true)?;
-                // Transposed pairs get transposed candidates, filtered in parallel below like
-                // the others (the distance test is symmetric, so the lists are the same).
+                // The scan wrote the direct pairs' exact lists too. Transposed pairs get
+                // transposed candidates, filtered in parallel below (the distance test is
+                // symmetric, so the lists are the same).
                 self.fill_transposes(positions, true);
                 for (reference, p) in self.reference.iter_mut().zip(positions) {
                     reference.clear();
@@ -297,7 +298,9 @@ impl NeighborSearch {
             }
             for q in 0..n_sets {
                 for t in 0..n_sets {
-                    if self.searches[q * n_sets + t] {
+                    // After a rescan only the transposed pairs still need it.
+                    let exact = rescan && !self.transposed(q, t);
+                    if self.searches[q * n_sets + t] && !exact {
                         self.filter_candidates(q, t, positions[q], positions[t]);
                     }
                 }
@@ -349,13 +352,13 @@ impl NeighborSearch {
             set.len = p.len();
         }
         let mut direct = std::mem::take(&mut self.direct);
-        for (q, query) in positions.iter().enumerate() {
+        for q in 0..positions.len() {
             direct.clear();
             direct.extend(
                 (0..n_sets).filter(|&t| self.searches[q * n_sets + t] && !self.transposed(q, t)),
             );
             if !direct.is_empty() {
-                self.query_set(q, &direct, query, into_candidates);
+                self.query_set(q, &direct, positions, into_candidates);
             }
         }
         self.direct = direct;
@@ -439,39 +442,49 @@ impl NeighborSearch {
     }
 
     /// Searches each of `targets` for every particle of set `q`, computing the reachable
-    /// cells of each query point once for all targets.
-    fn query_set(&mut self, q: usize, targets: &[usize], query: &[Vec3], into_candidates: bool) {
+    /// cells of each query point once for all targets. With `into_candidates` (a scan at
+    /// `radius + skin`) it writes the candidate lists and also each pair's exact list: the
+    /// candidates filtered by the bare radius while they are in cache, the lists
+    /// [`filter_candidates`](Self::filter_candidates) would make from them.
+    fn query_set(
+        &mut self,
+        q: usize,
+        targets: &[usize],
+        positions: &[&[Vec3]],
+        into_candidates: bool,
+    ) {
+        let query = positions[q];
         let n_chunks = query.len().div_ceil(CHUNK);
         if self.chunks.len() < n_chunks {
             self.chunks.resize_with(n_chunks, ChunkSet::default);
         }
+        // Slots `0..targets.len()` hold the scan's lists, the next as many the exact lists.
+        let slots = if into_candidates { 2 } else { 1 } * targets.len();
         for chunk in &mut self.chunks[..n_chunks] {
-            if chunk.buffers.len() < targets.len() {
-                chunk
-                    .buffers
-                    .resize_with(targets.len(), ChunkBuffer::default);
+            if chunk.buffers.len() < slots {
+                chunk.buffers.resize_with(slots, ChunkBuffer::default);
             }
         }
         let geometry = &self.geometry;
         let sets = &self.sets;
+        let radius2 = self.radius * self.radius;
         self.chunks[..n_chunks]
             .par_iter_mut()
             .zip(query.par_chunks(CHUNK))
             .enumerate()
             .for_each(|(c, (chunk, points))| {
-                for buffer in &mut chunk.buffers[..targets.len()] {
+                for buffer in &mut chunk.buffers[..slots] {
                     buffer.counts.clear();
                     buffer.used = 0;
                 }
+                let (scanned, exact) = chunk.buffers[..slots].split_at_mut(targets.len());
                 let mut scratch: [crate::grid::QueryScratch; MAX_DIRECT_TARGETS] =
                     Default::default();
                 let mut point = crate::grid::QueryPoint::default();
                 for (k, &p) in points.iter().enumerate() {
                     let i = (c * CHUNK + k) as u32;
                     geometry.query_point(p, &mut point);
-                    for (slot, (&t, buffer)) in
-                        targets.iter().zip(chunk.buffers.iter_mut()).enumerate()
-                    {
+                    for (slot, (&t, buffer)) in targets.iter().zip(scanned.iter_mut()).enumerate() {
                         let same_set = q == t;
                         let skip = if same_set { i } else { u32::MAX };
                         let start = buffer.used;
@@ -501,17 +514,29 @@ impl NeighborSearch {
                         }
                         buffer.used = end;
                         buffer.counts.push((end - start) as u32);
+                        if let Some(kept) = exact.get_mut(slot) {
+                            let row = &buffer.indices[start..end];
+                            let from = kept.used;
+                            if kept.indices.len() < from + row.len() {
+                                kept.indices.resize(2 * (from + row.len()), 0);
+                            }
+                            kept.used =
+                                keep_within(p, row, positions[t], radius2, &mut kept.indices, from);
+                            kept.counts.push((kept.used - from) as u32);
+                        }
                     }
                 }
             });
         let n_sets = self.sets.len();
-        let lists = if into_candidates {
-            &mut self.candidates
-        } else {
-            &mut self.lists
-        };
+        let chunks = &self.chunks[..n_chunks];
         for (slot, &t) in targets.iter().enumerate() {
-            lists[q * n_sets + t].assemble(&self.chunks[..n_chunks], slot, query.len());
+            if into_candidates {
+                self.candidates[q * n_sets + t].assemble(chunks, slot, query.len());
+                let exact = targets.len() + slot;
+                self.lists[q * n_sets + t].assemble(chunks, exact, query.len());
+            } else {
+                self.lists[q * n_sets + t].assemble(chunks, slot, query.len());
+            }
         }
     }
 
