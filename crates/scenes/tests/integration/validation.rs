@@ -174,10 +174,13 @@ fn iisph_dam_break_front_follows_the_experiments() {
 
 #[test]
 fn iisph_hydrostatic_pressure_is_near_rho_g_h() {
-    // Mirrored-pressure walls read high at the floor: measured +8.6 % (WCSPH +1.4 %).
+    // Against ρ0 g H (the analytic load) within the 2 % that issue 19 asks of the
+    // incompressible solver at the default resolution. With walls that only mirrored the
+    // fluid particle's pressure it read +8.6 %; with their hydrostatic part
+    // (`iisph::non_pressure_accelerations`) −0.44 % (2026-12-17).
     let m = iisph_run("hydrostatic", &[IISPH_STEP]);
     let error = m["bottom_pressure_error"].as_f64().unwrap();
-    assert!(error.abs() <= 0.15, "bottom pressure off by {error}");
+    assert!(error.abs() <= 0.02, "bottom pressure off by {error}");
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
 }
 
