@@ -1,8 +1,11 @@
 //! Per-chunk output buffers of the parallel queries.
 
 /// Number of query particles handled by one parallel task. Fixed, so that the work split, and
-/// hence the output, never depends on the thread count.
-pub(crate) const CHUNK: usize = 1024;
+/// hence the output, never depends on the thread count. Small enough that a small scene still
+/// makes many tasks: with 1024 the default dam-break's 4,800 fluid particles were five tasks,
+/// three on one thread and two on the other; with 256 its search took 1.05–1.24 ms a step on
+/// 2 threads against 1.26–1.29 ms (four alternate runs each, 2026-12-17).
+pub(crate) const CHUNK: usize = 256;
 
 /// One query chunk's output buffers, one per target set searched directly.
 #[derive(Debug, Default)]
