@@ -82,7 +82,8 @@ pub enum PressureSolver {
     /// Implicit incompressible SPH (Ihmsen et al. 2014): each step solves the pressure Poisson
     /// equation `Δt² ∇·(∇p/ρ) = ρ0_i − ρ*_i` by relaxed Jacobi iterations (Chebyshev-
     /// accelerated, see `spectral_radius`), with walls and body particles as boundaries that
-    /// mirror the fluid particle's pressure, until the mean predicted compression is below
+    /// mirror the fluid particle's pressure (walls adding its hydrostatic part, see
+    /// [`FluidParams::iisph_hydrostatic_walls`]), until the mean predicted compression is below
     /// `max_density_error`. The step is limited by the flow
     /// speed only (`cfl · d / v_max`), not by the sound speed. Each fluid particle's own rest
     /// density `ρ0_i` is its target; a body particle of rest density `ρ0_b` (the coupling's
@@ -201,6 +202,18 @@ pub struct FluidParams {
     /// The pressure solver (WCSPH unless set).
     #[cfg_attr(feature = "serde", serde(default))]
     pub solver: PressureSolver,
+    /// IISPH only: a wall particle's pressure is the fluid particle's own plus its hydrostatic
+    /// part `ρ_i g·(x_b − x_i)` (true, the default), or the fluid particle's own alone (false,
+    /// mirrored). Measured on still water 0.2 m deep: the floor pressure reads −0.44 % of
+    /// ρ0 g H with it and +8.7 % without (docs/performance.md). WCSPH's walls always
+    /// extrapolate the fluid's pressures with that part (Adami et al. 2012), whatever this is.
+    #[cfg_attr(feature = "serde", serde(default = "default_true"))]
+    pub iisph_hydrostatic_walls: bool,
+}
+
+#[cfg(feature = "serde")]
+fn default_true() -> bool {
+    true
 }
 
 /// The default [`FluidParams::search_skin`], a fraction of the support radius.
@@ -236,6 +249,7 @@ impl FluidParams {
             reorder_interval: 32,
             search_skin: DEFAULT_SEARCH_SKIN,
             solver: PressureSolver::Wcsph,
+            iisph_hydrostatic_walls: true,
         }
     }
 

@@ -5,8 +5,8 @@
 //! particle's pressure is that plus its hydrostatic part `ρ_i g·(x_b − x_i)` (the increase of
 //! Adami et al.'s extrapolation for a fluid at rest), a known force computed with gravity
 //! before the solve; without it still water read 8.6 % high at the floor of the `hydrostatic`
-//! column, with it 0.4 % low. Body particles mirror only (their reaction would need the same
-//! term, and they are not at rest).
+//! column, with it 0.4 % low (`FluidParams::iisph_hydrostatic_walls`, on by default). Body
+//! particles mirror only (their reaction would need the same term, and they are not at rest).
 //!
 //! With `ψ_k` the boundary masses (walls `ρ0_i V_b`, body particles `ρ0 V_b · ρ0/ρ0_b`),
 //! `B_i = Σ_k ψ_k ∇W_ik` and `a^p_i = −Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − 2 (p_i/ρ_i²) B_i`,
@@ -249,6 +249,7 @@ fn non_pressure_accelerations(ctx: &Context<'_>, state: &mut FluidState, hood: &
     let params = ctx.params;
     let viscosity = ctx.kernels.viscosity;
     let cubic = ctx.kernels.cubic;
+    let hydrostatic_walls = params.iisph_hydrostatic_walls;
     let (mu, mu_wall) = (params.viscosity, params.boundary_viscosity);
     let (wall_positions, wall_volumes) = (ctx.boundary.positions(), ctx.boundary.volumes());
     let friction = ctx.boundary.friction_factors();
@@ -298,10 +299,12 @@ fn non_pressure_accelerations(ctx: &Context<'_>, state: &mut FluidState, hood: &
             // force `−Σ_b ψ_b (ρ_i g·(x_b − x_i)/ρ_i²) ∇W_ib` does not depend on the pressures
             // and so enters here, with gravity, before the solve.
             let mut hydrostatic = Vec3::ZERO;
-            for &b in hood.walls.neighbors(i) {
-                let b = b as usize;
-                let r = x - wall_positions[b];
-                hydrostatic -= cubic.gradient(r) * (wall_volumes[b] * gravity.dot(-r));
+            if hydrostatic_walls {
+                for &b in hood.walls.neighbors(i) {
+                    let b = b as usize;
+                    let r = x - wall_positions[b];
+                    hydrostatic -= cubic.gradient(r) * (wall_volumes[b] * gravity.dot(-r));
+                }
             }
             *acceleration = gravity
                 + viscous * (mu * inv_rho)
