@@ -204,9 +204,9 @@ pub struct FluidParams {
     pub solver: PressureSolver,
     /// IISPH only: a wall particle's pressure is the fluid particle's own plus its hydrostatic
     /// part `ρ_i g·(x_b − x_i)` (true, the default), or the fluid particle's own alone (false,
-    /// mirrored). Measured on still water 0.2 m deep: the floor pressure reads −0.44 % of
-    /// ρ0 g H with it and +8.7 % without (docs/performance.md). WCSPH's walls always
-    /// extrapolate the fluid's pressures with that part (Adami et al. 2012), whatever this is.
+    /// mirrored, which reads still water's floor pressure too high; the measurements are in
+    /// docs/performance.md). WCSPH's walls always extrapolate the fluid's pressures with that
+    /// part (Adami et al. 2012), whatever this is.
     #[cfg_attr(feature = "serde", serde(default = "default_true"))]
     pub iisph_hydrostatic_walls: bool,
 }

@@ -593,8 +593,6 @@ pub fn cell_order_of(positions: &[Vec3], radius: f32) -> Result<Permutation, Sea
     Permutation::from_new_to_old(table.sorted_indices().to_vec())
 }
 
-/// The two largest squared moves seen (0 when fewer). Order-independent, so a parallel
-/// reduction gives the same result for any split.
 /// Copies the candidates `row` strictly closer than `√radius2` to `p` into `out` from
 /// `write` on, in order; returns the new end. Local slices, so the loop keeps its bounds and
 /// pointers in registers (the candidates are checked against `out` once, up front).
@@ -605,7 +603,7 @@ fn keep_within(
     target: &[Vec3],
     radius2: f32,
     out: &mut [u32],
-    mut write: usize,
+    write: usize,
 ) -> usize {
     let out = &mut out[write..write + row.len()];
     let mut kept = 0;
@@ -613,10 +611,11 @@ fn keep_within(
         out[kept] = j;
         kept += usize::from(distance2(p, target[j as usize]) < radius2);
     }
-    write += kept;
-    write
+    write + kept
 }
 
+/// The two largest squared moves seen (0 when fewer). Order-independent, so a parallel
+/// reduction gives the same result for any split.
 #[derive(Debug, Clone, Copy, Default)]
 struct Top2 {
     first: f32,

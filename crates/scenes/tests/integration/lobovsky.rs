@@ -29,7 +29,10 @@ fn the_dam_break_reaches_the_downstream_wall_when_the_experiment_does() {
         "{measured} against {first}"
     );
     // The bound: within 0.1 of the experiment in t √(g/H) (its 2.5 % and 97.5 %
-    // curves cross p* = 0.2 at 2.49 and 2.44, a spread of 0.05).
+    // curves cross p* = 0.2 at 2.49 and 2.44, a spread of 0.05). This holds for the scene as
+    // built, whose IISPH walls mirror the fluid's pressure (`iisph_hydrostatic_walls = false`
+    // in scenes/lobovsky.toml); with the solver's default walls, which add the hydrostatic
+    // part, the impact came at t* 2.314, 0.149 early (2026-12-17), and this would fail.
     assert!(
         (impact - measured).abs() <= 0.1,
         "impact at t* = {impact}, measured {measured}"
