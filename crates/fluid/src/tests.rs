@@ -227,13 +227,18 @@ fn a_resting_block_without_gravity_stays_at_rest() {
     );
 }
 
-#[test]
-fn a_free_falling_block_falls_as_one() {
+/// Water 0.1 m on a side at spacing 0.01 m, with gravity and nothing to stand on.
+fn free_falling_block() -> FluidSolver {
     let params = FluidParams::water(0.01);
     let mass = sampling::lattice_mass(&params).unwrap();
     let block = sampling::block(Vec3::ZERO, Vec3::splat(0.1), 0.01).unwrap();
     let state = FluidState::new(block, mass, 1000.0).unwrap();
-    let mut solver = FluidSolver::new(params, state, Boundary::empty()).unwrap();
+    FluidSolver::new(params, state, Boundary::empty()).unwrap()
+}
+
+#[test]
+fn a_free_falling_block_falls_as_one() {
+    let mut solver = free_falling_block();
     while solver.time() < 0.1 {
         solver.step().unwrap();
     }
@@ -244,4 +249,35 @@ fn a_free_falling_block_falls_as_one() {
             "{v} vs free fall {expected}"
         );
     }
+}
+
+#[test]
+fn a_free_falling_block_trades_potential_for_kinetic_energy() {
+    let mut solver = free_falling_block();
+    let start = solver.diagnostics();
+    // Σ m (−g·x) by hand: the block's centre is at 0.05 m, so E_p = M g 0.05.
+    let total_mass: f64 = solver.state().masses().iter().map(|&m| f64::from(m)).sum();
+    let by_hand = total_mass * 9.81 * 0.05;
+    assert!(
+        (start.potential_energy - by_hand).abs() < 1e-5 * by_hand,
+        "{} against {by_hand}",
+        start.potential_energy
+    );
+    let mut largest_dt = 0.0f64;
+    while solver.time() < 0.1 {
+        largest_dt = largest_dt.max(f64::from(solver.step().unwrap().dt));
+    }
+    let now = solver.diagnostics();
+    // Semi-implicit Euler moves each particle by g t_k Δt_k in step k (t_k: the step's end),
+    // so the block falls Σ g t_k Δt_k against the exact ∫ g t dt: its mechanical energy falls
+    // by `M g² Σ Δt_k²/2 ≤ KE Δt_max / t`, no more; a sign error in either energy would miss
+    // by 2 KE.
+    let gained = (now.kinetic_energy + now.potential_energy)
+        - (start.kinetic_energy + start.potential_energy);
+    let bound = now.kinetic_energy * largest_dt / solver.time();
+    assert!(
+        gained.abs() <= bound,
+        "mechanical energy changed by {gained} J, bound {bound} J"
+    );
+    assert!(now.kinetic_energy > 0.0 && now.potential_energy < start.potential_energy);
 }

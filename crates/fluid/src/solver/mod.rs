@@ -41,6 +41,12 @@ use springsph_neighbors::{NeighborList, NeighborSearch, PairFilter};
 pub struct FluidDiagnostics {
     /// `Σ ½ m |v|²` (J).
     pub kinetic_energy: f64,
+    /// Gravitational potential energy `Σ m (−g·x)` (J), zero at the origin. With
+    /// `kinetic_energy` it is the fluid's mechanical energy, which viscosity, the walls'
+    /// friction and the incompressibility constraint can only lower (a weakly compressible
+    /// fluid also stores some as compression): a rise beyond the start is energy the scheme
+    /// put in.
+    pub potential_energy: f64,
     /// `Σ m v` (kg·m/s).
     pub momentum: DVec3,
     /// Largest compression `max(ρ − ρ0_i, 0)/ρ0_i` over the particles. Rarefaction is left
@@ -496,6 +502,10 @@ impl FluidSolver {
         let kinetic_energy = deterministic_sum(n, |i| {
             0.5 * f64::from(s.masses[i]) * f64::from(s.velocities[i].length_squared())
         });
+        let gravity = self.params.gravity_vector().as_dvec3();
+        let potential_energy = deterministic_sum(n, |i| {
+            -f64::from(s.masses[i]) * gravity.dot(s.positions[i].as_dvec3())
+        });
         let momentum = DVec3::new(
             deterministic_sum(n, |i| f64::from(s.masses[i]) * f64::from(s.velocities[i].x)),
             deterministic_sum(n, |i| f64::from(s.masses[i]) * f64::from(s.velocities[i].y)),
@@ -516,6 +526,7 @@ impl FluidSolver {
         };
         FluidDiagnostics {
             kinetic_energy,
+            potential_energy,
             momentum,
             max_density_error,
             mean_density_error,

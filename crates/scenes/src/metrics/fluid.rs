@@ -17,6 +17,9 @@ pub struct FluidMetrics {
 pub struct FluidReport {
     /// `Σ ½ m |v|²` (J).
     pub kinetic_energy_j: f64,
+    /// Gravitational potential energy `Σ m (−g·x)` (J), zero at the origin
+    /// ([`springsph_fluid::FluidDiagnostics::potential_energy`]).
+    pub potential_energy_j: f64,
     /// Largest compression `max(ρ − ρ0, 0)/ρ0`.
     pub max_density_error: f64,
     /// Mean compression.
@@ -49,6 +52,7 @@ impl Metric for FluidMetrics {
         self.max_outside = self.max_outside.max(outside);
         row.extend([
             ("kinetic_energy_j", diag.kinetic_energy),
+            ("potential_energy_j", diag.potential_energy),
             ("momentum_x", diag.momentum.x),
             ("momentum_y", diag.momentum.y),
             ("momentum_z", diag.momentum.z),
@@ -63,6 +67,7 @@ impl Metric for FluidMetrics {
         let diag = sim.fluid().diagnostics();
         FluidReport {
             kinetic_energy_j: diag.kinetic_energy,
+            potential_energy_j: diag.potential_energy,
             max_density_error: diag.max_density_error,
             mean_density_error: diag.mean_density_error,
             max_speed_m_s: diag.max_speed,

@@ -146,6 +146,10 @@ const IISPH_STEP: &str =
     "fluid.time_step={ adaptive = { cfl = 0.4, min_dt = 1e-6, max_dt = 0.004 } }";
 
 fn iisph_run(scene: &str, extra: &[&str]) -> Map<String, Value> {
+    iisph_run_with_table(scene, extra).0
+}
+
+fn iisph_run_with_table(scene: &str, extra: &[&str]) -> (Map<String, Value>, MetricsTable) {
     let mut scene = builtin(scene).unwrap();
     for o in ["output.frames=false", "output.render.pictures=0", IISPH]
         .iter()
@@ -153,13 +157,28 @@ fn iisph_run(scene: &str, extra: &[&str]) -> Map<String, Value> {
     {
         scene = scene.with_override(o).unwrap();
     }
-    run_scene(&scene).0
+    run_scene(&scene)
 }
 
 #[test]
 fn iisph_dam_break_front_follows_the_experiments() {
     // Measured 2026-12-15: front RMS 0.056 (WCSPH 0.045) in about a twentieth of the steps.
-    let m = iisph_run("dam-break", &[IISPH_STEP]);
+    let (m, table) = iisph_run_with_table("dam-break", &[IISPH_STEP]);
+    // A viscous fluid in a rigid tank only loses mechanical energy, so no frame may hold more
+    // kinetic plus potential energy than the start. Measured 2026-12-18: at most 3.9 mJ below
+    // it, 0.58 J below at the end, with 1.81 J of potential energy released. (The `lobovsky`
+    // slab, at a tenth of this viscosity, gains up to 2 J: docs/performance.md.)
+    let kinetic = table.column("kinetic_energy_j").unwrap();
+    let potential = table.column("potential_energy_j").unwrap();
+    let start = kinetic[0] + potential[0];
+    for (k, p) in kinetic.iter().zip(&potential) {
+        assert!(
+            k + p <= start,
+            "mechanical energy {} J above its start",
+            k + p - start
+        );
+    }
+    assert!(potential[0] - potential.last().unwrap() > 1.0);
     let rms = m["front_rms_error"].as_f64().unwrap();
     assert!(rms <= 0.08, "front RMS error {rms}");
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
