@@ -38,7 +38,9 @@ pub use lobovsky::{
 };
 pub use membrane::{below_membrane, MembraneMetrics, MembraneReport};
 pub use metric::{FrameRow, Metric, MetricsTable};
-pub use probes::{probe_pressure, water_height, ProbeKind, ProbeMetrics, ProbeReport};
+pub use probes::{
+    probe_pressure, water_height, ProbeKind, ProbeMetrics, ProbeReport, MIN_SENSOR_FILL,
+};
 
 use crate::model::{Scene, SceneKind};
 use crate::simulation::Simulation;
