@@ -167,7 +167,8 @@ fn iisph_dam_break_front_follows_the_experiments() {
     // A viscous fluid in a rigid tank only loses mechanical energy, so no frame may hold more
     // kinetic plus potential energy than the start. Measured 2026-12-18: at most 3.9 mJ below
     // it, 0.58 J below at the end, with 1.81 J of potential energy released. (The `lobovsky`
-    // slab, at a tenth of this viscosity, gains up to 2 J: docs/performance.md.)
+    // slab, at a tenth of this viscosity, gains up to 2 J: docs/probes-and-obstacles.md,
+    // "Energy".)
     let kinetic = table.column("kinetic_energy_j").unwrap();
     let potential = table.column("potential_energy_j").unwrap();
     let start = kinetic[0] + potential[0];
@@ -178,6 +179,8 @@ fn iisph_dam_break_front_follows_the_experiments() {
             k + p - start
         );
     }
+    // Not vacuous: the column has collapsed, releasing more than 1 J of the M g H/2 = 2.65 J
+    // its centre of mass holds above the floor (1.81 J measured).
     assert!(potential[0] - potential.last().unwrap() > 1.0);
     let rms = m["front_rms_error"].as_f64().unwrap();
     assert!(rms <= 0.08, "front RMS error {rms}");
