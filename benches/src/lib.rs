@@ -1,8 +1,16 @@
 //! Shared set-up for the springsph criterion benchmarks (`cargo bench -p springsph-benches`).
 //!
-//! The benches live in `benches/benches/`: `kernels` (per evaluation, scalar and slice forms)
-//! and `neighbors` (grid build + query at 10k, 100k and 1M particles, with and without the
-//! spring-aware pair filter). Results are recorded in `docs/performance.md`.
+//! The benches live in `benches/benches/`:
+//! - `kernels`: per evaluation, scalar and slice forms;
+//! - `neighbors`: grid build + query at 10k, 100k and 1M particles, with and without the
+//!   spring-aware pair filter;
+//! - `softbody`: the spring + damper force pass and one linearly implicit body step;
+//! - `coupling`: the coupling layer's overhead on a fluid-only scene, and a coupled step;
+//! - `step`: one whole coupled step at 10k, 100k and 500k fluid particles;
+//! - `fluid_passes`: WCSPH's density and force passes over stored lists against passes
+//!   straight from cell ranges.
+//!
+//! Results are recorded in `docs/performance.md`.
 
 use glam::Vec3;
 
