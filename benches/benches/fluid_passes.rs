@@ -17,8 +17,10 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use glam::Vec3;
 use rayon::prelude::*;
 use springsph_benches::jittered_lattice;
+use springsph_kernels::{
+    KernelGradient, KernelLaplacian, Poly6, SmoothingKernel, Spiky, Viscosity,
+};
 use springsph_neighbors::{NeighborList, NeighborSearch};
-use std::f32::consts::PI;
 use std::hint::black_box;
 use wide::{f32x8, CmpGe, CmpGt, CmpLt};
 
@@ -28,7 +30,8 @@ const H: f32 = 0.1;
 /// Particles per chunk of a parallel pass.
 const CHUNK: usize = 256;
 
-/// The kernels' coefficients `C` (Müller et al. 2003) and the viscosity.
+/// The kernels' coefficients `C` (Müller et al. 2003), read off `springsph-kernels`' own
+/// kernels so the bench's passes evaluate the same functions, and the viscosity.
 struct Coefficients {
     /// Poly6, `W = C (h² − r²)³` (m⁻⁹).
     poly6: f32,
@@ -40,12 +43,22 @@ struct Coefficients {
     mu: f32,
 }
 
-const COEFFICIENTS: Coefficients = Coefficients {
-    poly6: 315.0 / (64.0 * PI * H * H * H * H * H * H * H * H * H),
-    spiky: -45.0 / (PI * H * H * H * H * H * H),
-    viscosity: 45.0 / (PI * H * H * H * H * H * H),
-    mu: 0.1,
-};
+impl Coefficients {
+    fn new() -> Self {
+        let (poly6, spiky, viscosity) = (
+            Poly6::new(H).unwrap(),
+            Spiky::new(H).unwrap(),
+            Viscosity::new(H).unwrap(),
+        );
+        // W(0) = C h⁶; the spiky factor at r = h/2 is C (h/2)² / (h/2) = C h / 2; ∇²W(0) = C h.
+        Self {
+            poly6: poly6.value_r2(0.0) / (H * H * H * H * H * H),
+            spiky: 2.0 * spiky.gradient_factor_r2(0.25 * H * H) / H,
+            viscosity: viscosity.laplacian_r2(0.0) / H,
+            mu: 0.1,
+        }
+    }
+}
 
 /// A grid of cells about one support radius wide over the block, x fastest, with one empty
 /// layer all round so every particle's 27 cells exist; `starts[c]..starts[c + 1]` are cell `c`'s
@@ -189,7 +202,7 @@ fn window(j: usize, end: usize, n: usize) -> (usize, f32x8) {
 /// Density from cell ranges: `ρ_i = Σ_j m_j C (h² − r²)³` over every candidate, clamped at
 /// zero outside the support (the particle itself included, as eq. 3 has it).
 fn cell_densities(cells: &Cells, p: &mut Particles) {
-    let c = &COEFFICIENTS;
+    let c = Coefficients::new();
     let h2 = f32x8::splat(H * H);
     let (x, y, z, m) = (&p.x, &p.y, &p.z, &p.mass);
     let n = x.len();
@@ -220,7 +233,7 @@ fn cell_densities(cells: &Cells, p: &mut Particles) {
 
 /// Pressure and viscosity accelerations from cell ranges, `r > 0` and `r < h` by masks.
 fn cell_forces(cells: &Cells, p: &Particles, out: &mut [Vec3]) {
-    let c = &COEFFICIENTS;
+    let c = Coefficients::new();
     let (h, h2) = (f32x8::splat(H), f32x8::splat(H * H));
     let n = p.x.len();
     out.par_chunks_mut(CHUNK)
@@ -267,7 +280,7 @@ fn cell_forces(cells: &Cells, p: &Particles, out: &mut [Vec3]) {
 
 /// Density over stored lists (the particle itself added).
 fn list_densities(lists: &NeighborList, p: &mut Particles) {
-    let c = &COEFFICIENTS;
+    let c = Coefficients::new();
     let h2 = H * H;
     let (x, y, z, m) = (&p.x, &p.y, &p.z, &p.mass);
     p.density.par_iter_mut().enumerate().for_each(|(i, rho)| {
@@ -284,7 +297,7 @@ fn list_densities(lists: &NeighborList, p: &mut Particles) {
 
 /// Pressure and viscosity accelerations over stored lists.
 fn list_forces(lists: &NeighborList, p: &Particles, out: &mut [Vec3]) {
-    let c = &COEFFICIENTS;
+    let c = Coefficients::new();
     out.par_iter_mut()
         .enumerate()
         .for_each(|(i, acceleration)| {
