@@ -3,7 +3,9 @@
 use super::*;
 use glam::{DVec3, Vec3};
 use proptest::prelude::*;
-use springsph_fluid::{sampling, Boundary, FluidParams, FluidState, TimeStepPolicy};
+use springsph_fluid::{
+    sampling, Boundary, FluidParams, FluidState, PressureSolver, TimeStepPolicy, WcsphKernels,
+};
 use springsph_softbody::{shapes, BodyParams, BodyState, Integrator};
 
 /// A fixed-seed xorshift generator of numbers in [−0.5, 0.5).
@@ -56,10 +58,31 @@ proptest! {
 }
 
 /// A jittered blob of fluid with `sheets` body sheets round it (one under it, a second over
-/// it), no gravity, random fluid velocities.
+/// it), no gravity, random fluid velocities; WCSPH with the paper's kernels.
 fn coupled(seed: u64, speed: f32, integrator: Integrator, sheets: usize) -> CoupledSimulation {
+    coupled_with(seed, speed, integrator, sheets, 0)
+}
+
+/// The fluid solvers the momentum test runs: WCSPH with each of its kernel pairs, and IISPH.
+fn solver_setup(params: &mut FluidParams, which: usize) {
+    match which {
+        0 => params.wcsph_kernels = WcsphKernels::Muller,
+        1 => params.wcsph_kernels = WcsphKernels::CubicSpline,
+        _ => params.solver = PressureSolver::iisph(),
+    }
+}
+
+/// [`coupled`] with the fluid solver `which` of [`solver_setup`].
+fn coupled_with(
+    seed: u64,
+    speed: f32,
+    integrator: Integrator,
+    sheets: usize,
+    which: usize,
+) -> CoupledSimulation {
     let d = 0.01;
     let mut fparams = FluidParams::water(d);
+    solver_setup(&mut fparams, which);
     fparams.gravity = [0.0; 3];
     fparams.time_step = TimeStepPolicy::Fixed { dt: 2e-4 };
     let mass = sampling::lattice_mass(&fparams).unwrap();
@@ -101,18 +124,19 @@ fn total_momentum(sim: &CoupledSimulation) -> (DVec3, f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(8))]
+    #![proptest_config(ProptestConfig::with_cases(12))]
 
     #[test]
     fn coupled_momentum_is_conserved(
         seed in any::<u64>(), speed in 0.05f32..0.5, implicit in any::<bool>(), sheets in 1usize..=2,
+        which in 0usize..3,
     ) {
         let integrator = if implicit {
             Integrator::ImplicitEuler
         } else {
             Integrator::SymplecticEuler { max_substeps: 100_000 }
         };
-        let mut sim = coupled(seed, speed, integrator, sheets);
+        let mut sim = coupled_with(seed, speed, integrator, sheets, which);
         let (p0, mut scale) = total_momentum(&sim);
         for _ in 0..100 {
             sim.step().unwrap();

@@ -9,7 +9,9 @@
 //!   viscosity-kernel Laplacian, gravity, symplectic Euler, with a CFL/force/viscosity time step
 //!   or a fixed one. One parallel pass per quantity over the CSR neighbour lists; no atomics and
 //!   no allocation per step (buffers are reused). [`FluidSolver::phase_times`] is its own
-//!   profile (time per phase).
+//!   profile (time per phase). [`WcsphKernels::CubicSpline`] replaces poly6 and spiky by one
+//!   cubic spline, which keeps still water at rest for supports above 2 spacings and reads its
+//!   hydrostatic pressure without the Müller pair's bias.
 //! - [`PressureSolver::Iisph`]: implicit incompressible SPH (Ihmsen et al. 2014) instead of the
 //!   state equation, at steps limited by the flow speed rather than the sound speed; each
 //!   particle's own rest density is its target, and body particles' thresholds scale their
@@ -54,7 +56,7 @@ mod timing;
 pub use boundary::{akinci_volumes, Boundary};
 pub use error::{deterministic_sum, FluidError};
 pub use params::{
-    EquationOfState, FluidParams, PressureForce, PressureSolver, TimeStepPolicy,
+    EquationOfState, FluidParams, PressureForce, PressureSolver, TimeStepPolicy, WcsphKernels,
     DEFAULT_SEARCH_SKIN, DEFAULT_SPECTRAL_RADIUS,
 };
 pub use partner::PartnerParticles;

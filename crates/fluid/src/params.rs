@@ -32,6 +32,49 @@ pub enum PressureForce {
     Symmetric,
 }
 
+/// The kernels of the weakly compressible step's density sum and pressure gradient. IISPH
+/// always uses [`WcsphKernels::CubicSpline`]'s kernel for both. The viscosity force uses
+/// Müller's viscosity Laplacian with either.
+///
+/// ```
+/// use glam::Vec3;
+/// use springsph_fluid::*;
+///
+/// // Water at rest in a tank, with a support of three spacings.
+/// let mut params = FluidParams::water(0.02);
+/// params.wcsph_kernels = WcsphKernels::CubicSpline;
+/// params.support_radius = 3.0 * params.particle_spacing;
+/// let d = params.particle_spacing;
+/// let block = sampling::block(Vec3::ZERO, Vec3::new(0.1, 0.1, 0.1), d)?;
+/// let mass = sampling::lattice_mass(&params)?;
+/// let fluid = FluidState::new(block, mass, params.rest_density)?;
+/// let walls = sampling::box_tank(Vec3::ZERO, Vec3::new(0.1, 0.2, 0.1), d, 3, false)?;
+/// let boundary = Boundary::with_volume(walls, mass / params.rest_density)?;
+/// let mut solver = FluidSolver::new(params, fluid, boundary)?;
+/// for _ in 0..20 {
+///     solver.step()?;
+/// }
+/// assert!(solver.diagnostics().max_density_error < 0.01);
+/// # Ok::<(), FluidError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum WcsphKernels {
+    /// The paper's (Müller et al. 2003): poly6 for the density (eq. 3), the spiky gradient for
+    /// the pressure force (eq. 5). The two kernels' discrete sums do not match: on the rest
+    /// lattice at `h = 2d` the spiky gradient recovers only 1/1.056 of the `∇p` that goes with the
+    /// poly6 density, so still water settles a few percent above `ρ0 g H`; and with `h` above about
+    /// `2d` still water under gravity is unstable (docs/performance.md, "Kernels").
+    #[default]
+    Muller,
+    /// One cubic spline (Monaghan 1992) for the density and its own gradient for the pressure
+    /// force, scaled so that an interior particle of the rest lattice sums to the same density
+    /// as with poly6 (the kernel the particle masses are calibrated for). Still water settles
+    /// within 1 % of `ρ0 g H` and stays still with `h` up to `3d` (docs/performance.md).
+    CubicSpline,
+}
+
 /// How the time step is chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -209,6 +252,10 @@ pub struct FluidParams {
     /// part (Adami et al. 2012), whatever this is.
     #[cfg_attr(feature = "serde", serde(default = "default_true"))]
     pub iisph_hydrostatic_walls: bool,
+    /// WCSPH only: the density and pressure-gradient kernels (the paper's Müller pair unless
+    /// set). IISPH always uses the cubic spline.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub wcsph_kernels: WcsphKernels,
 }
 
 #[cfg(feature = "serde")]
@@ -226,7 +273,8 @@ fn default_search_skin() -> f32 {
 
 impl FluidParams {
     /// Water-like defaults for spacing `d`: `h = 2d`, `ρ0 = 1000`, `c = 25 m/s`, linear state
-    /// equation (paper eq. 4), the symmetric pressure force (see [`PressureForce`]), with negative-pressure clamp, `μ = 1 Pa·s` (see [`FluidParams::viscosity`]), free-slip walls, gravity −9.81 y,
+    /// equation (paper eq. 4), the paper's kernels ([`WcsphKernels::Muller`]), the symmetric pressure
+    /// force (see [`PressureForce`]), with negative-pressure clamp, `μ = 1 Pa·s` (see [`FluidParams::viscosity`]), free-slip walls, gravity −9.81 y,
     /// adaptive step with CFL 0.4 in `[10⁻⁶, 10⁻³]` s.
     pub fn water(particle_spacing: f32) -> Self {
         Self {
@@ -250,6 +298,7 @@ impl FluidParams {
             search_skin: DEFAULT_SEARCH_SKIN,
             solver: PressureSolver::Wcsph,
             iisph_hydrostatic_walls: true,
+            wcsph_kernels: WcsphKernels::Muller,
         }
     }
 

@@ -7,12 +7,13 @@ use crate::params::FluidParams;
 use crate::params::PressureForce;
 use crate::solver::eos::density_for_pressure;
 use crate::solver::kernel_set::Kernels;
+use crate::solver::lanes::LaneGradient;
 use crate::solver::pairs::{wall_contact_term, PressurePair};
 use crate::solver::walls::{FluidSeen, Walls};
 use crate::state::FluidState;
 use glam::Vec3;
 use rayon::prelude::*;
-use springsph_kernels::{KernelGradient, KernelLaplacian};
+use springsph_kernels::{KernelLaplacian, Viscosity};
 use springsph_neighbors::{NeighborList, NeighborSearch, SetId};
 
 /// The partner particles of one step, borrowed from their owner (the soft bodies).
@@ -188,7 +189,7 @@ pub(crate) enum FluidPairs {
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn partner_forces(
     params: &FluidParams,
-    kernels: &Kernels,
+    (gradient, viscosity): (&impl LaneGradient, &Viscosity),
     fluid: &FluidState,
     walls: Walls<'_>,
     search: &NeighborSearch,
@@ -203,7 +204,6 @@ pub(crate) fn partner_forces(
     partner.forces.resize(n, Vec3::ZERO);
     partner.fluid_forces.resize(n, Vec3::ZERO);
     let rest = params.rest_density;
-    let (spiky, viscosity) = (kernels.spiky, kernels.viscosity);
     let muller = params.pressure_force == PressureForce::Muller;
     let mu = params.viscosity;
     let d = params.particle_spacing;
@@ -242,7 +242,7 @@ pub(crate) fn partner_forces(
                 if let FluidPairs::Wcsph = fluid_pairs {
                     fluid_contact += wall_contact_term(r, 0.5 * d, fm[i]);
                 }
-                pressure_sum += spiky.gradient(r)
+                pressure_sum += gradient.gradient1(r)
                     * match fluid_pairs {
                         FluidPairs::Wcsph => pair(fm[i], frho[i], fp[i]),
                         FluidPairs::Mirrored => fm[i] * 2.0 * fp[i] / (frho[i] * frho[i]),
@@ -264,7 +264,7 @@ pub(crate) fn partner_forces(
                 let w = w as usize;
                 let r = x - wx[w];
                 wall_contact += wall_contact_term(r, d, wvol[w]);
-                wall_pressure += spiky.gradient(r)
+                wall_pressure += gradient.gradient1(r)
                     * pair(rest * wvol[w], walls.densities[w], walls.pressures[w]);
             }
             *force = *fluid_force + (wall_contact * contact - wall_pressure) * psi[b];

@@ -31,7 +31,20 @@ fn free_blob_solver(seed: u64, speed: f32, viscosity: f32) -> FluidSolver {
 }
 
 fn blob_solver_with_reorder(seed: u64, speed: f32, viscosity: f32, reorder: u32) -> FluidSolver {
+    blob_solver_with(seed, speed, viscosity, reorder, WcsphKernels::Muller)
+}
+
+/// A free jittered blob (no gravity, no walls) with random velocities, stepped by WCSPH with
+/// `kernels`.
+fn blob_solver_with(
+    seed: u64,
+    speed: f32,
+    viscosity: f32,
+    reorder: u32,
+    kernels: WcsphKernels,
+) -> FluidSolver {
     let mut params = FluidParams::water(0.01);
+    params.wcsph_kernels = kernels;
     params.reorder_interval = reorder;
     params.gravity = [0.0; 3];
     params.viscosity = viscosity;
@@ -54,8 +67,11 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
 
     #[test]
-    fn linear_momentum_is_conserved_without_gravity_and_walls(seed in any::<u64>(), speed in 0.01f32..1.0) {
-        let mut solver = free_blob_solver(seed, speed, 0.01);
+    fn linear_momentum_is_conserved_without_gravity_and_walls(
+        seed in any::<u64>(), speed in 0.01f32..1.0, cubic in any::<bool>(),
+    ) {
+        let kernels = if cubic { WcsphKernels::CubicSpline } else { WcsphKernels::Muller };
+        let mut solver = blob_solver_with(seed, speed, 0.01, 32, kernels);
         let p0 = solver.diagnostics().momentum;
         let mut scale = momentum_scale(&solver);
         for _ in 0..100 {
@@ -67,8 +83,11 @@ proptest! {
     }
 
     #[test]
-    fn angular_momentum_is_conserved_without_viscosity(seed in any::<u64>(), speed in 0.01f32..1.0) {
-        let mut solver = free_blob_solver(seed, speed, 0.0);
+    fn angular_momentum_is_conserved_without_viscosity(
+        seed in any::<u64>(), speed in 0.01f32..1.0, cubic in any::<bool>(),
+    ) {
+        let kernels = if cubic { WcsphKernels::CubicSpline } else { WcsphKernels::Muller };
+        let mut solver = blob_solver_with(seed, speed, 0.0, 32, kernels);
         let l0 = solver.angular_momentum();
         // Scale: Σ m |x| |v|, the largest the angular momentum could be.
         let scale = |s: &FluidSolver| -> f64 {
@@ -135,10 +154,12 @@ fn a_run_is_identical_for_one_and_two_threads() {
             .unwrap();
         pool.install(|| {
             let mut solver = blob_solver_with_reorder(7, 0.5, 0.01, 5);
+            let mut cubic = blob_solver_with(7, 0.5, 0.01, 5, WcsphKernels::CubicSpline);
             for _ in 0..40 {
                 solver.step().unwrap();
+                cubic.step().unwrap();
             }
-            solver.state().clone()
+            (solver.state().clone(), cubic.state().clone())
         })
     };
     assert_eq!(run(1), run(2));

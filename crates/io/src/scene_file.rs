@@ -32,7 +32,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let good = dir.join("mine.toml");
         let text = builtin("hydrostatic").unwrap().to_toml().unwrap();
-        std::fs::write(&good, text.replace("duration = 1.0", "duration = 0.25")).unwrap();
+        assert!(text.contains("duration = 1.4"), "{text}");
+        std::fs::write(&good, text.replace("duration = 1.4", "duration = 0.25")).unwrap();
         let scene = load_scene(good.to_str().unwrap()).unwrap();
         assert_eq!(scene.duration, 0.25);
         let bad = dir.join("bad.toml");

@@ -1,6 +1,7 @@
 //! The solver's state, and the parts of a step both pressure solvers share.
 
 use super::kernel_set::Kernels;
+use super::lanes::LaneGradient;
 use super::scratch::{IisphScratch, PairTerms};
 use super::walls::{wall_density_and_pressure, Walls};
 use crate::boundary::Boundary;
@@ -104,11 +105,12 @@ impl FluidSolver {
         &mut self,
         partners: Option<&PartnerParticles<'_>>,
         fluid_pairs: crate::partner::FluidPairs,
+        gradient: &impl LaneGradient,
     ) -> Result<(), FluidError> {
         if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners) {
             crate::partner::partner_forces(
                 &self.params,
-                &self.kernels,
+                (gradient, &self.kernels.viscosity),
                 &self.state,
                 Walls {
                     boundary: &self.boundary,

@@ -200,7 +200,14 @@ impl FluidSolver {
         // Walls and partners read the solved pressures (outputs, body forces).
         self.boundary_pressures(partners.as_ref())?;
         lap.lap(&mut self.phase_times.boundary);
-        self.compute_partner_forces(partners.as_ref(), crate::partner::FluidPairs::Mirrored)?;
+        // The fluid's pairs with partners used the cubic spline's gradient (`source_terms`),
+        // so their opposites on the partners use it too.
+        let cubic = self.kernels.cubic;
+        self.compute_partner_forces(
+            partners.as_ref(),
+            crate::partner::FluidPairs::Mirrored,
+            &cubic,
+        )?;
         lap.lap(&mut self.phase_times.forces);
         let finite = integrate(&mut self.state, dt, self.velocity_damping);
         self.time += f64::from(dt);

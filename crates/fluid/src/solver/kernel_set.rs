@@ -1,6 +1,6 @@
 //! The kernels a step uses, built once for the support radius.
 
-use super::lanes::LaneValue;
+use super::lanes::{LaneGradient, LaneValue};
 use crate::error::FluidError;
 use glam::{Vec3, Vec4};
 use springsph_kernels::{CubicSpline, KernelGradient, Poly6, SmoothingKernel, Spiky, Viscosity};
@@ -69,5 +69,99 @@ impl LaneValue for ScaledCubic {
     #[inline(always)]
     fn value1(&self, r: Vec3) -> f32 {
         self.value(r)
+    }
+}
+
+impl LaneGradient for ScaledCubic {
+    #[inline(always)]
+    fn factor1(&self, r2: f32) -> f32 {
+        self.kernel.gradient_factor_r2(r2) * self.scale
+    }
+
+    #[inline(always)]
+    fn factors4(&self, r2: Vec4) -> Vec4 {
+        self.kernel.gradient_factor_r2_x4(r2) * Vec4::splat(self.scale)
+    }
+
+    #[inline(always)]
+    fn gradient1(&self, r: Vec3) -> Vec3 {
+        self.gradient(r)
+    }
+
+    #[inline(always)]
+    fn gradients4(&self, rx: Vec4, ry: Vec4, rz: Vec4) -> [Vec4; 3] {
+        let g = self
+            .kernel
+            .gradient_factor_r2_x4(rx * rx + ry * ry + rz * rz);
+        let scale = Vec4::splat(self.scale);
+        [rx * g * scale, ry * g * scale, rz * g * scale]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::lanes::{LaneGradient, LaneValue};
+
+    /// Separations from the origin to past the support, on and off the axes.
+    fn separations(h: f32) -> Vec<Vec3> {
+        let mut out = vec![Vec3::ZERO];
+        for k in 1..=60u8 {
+            let t = f32::from(k) / 50.0 * h;
+            out.push(Vec3::new(t, 0.3 * t, -0.7 * t));
+            out.push(Vec3::new(0.0, -t, 0.0));
+        }
+        out
+    }
+
+    /// Each lane of both four-lane forms is bit for bit the one-pair form, and the one-pair
+    /// gradient is antisymmetric bit for bit (so pair forces cancel exactly).
+    fn check_lanes(gradient: &impl LaneGradient, h: f32) {
+        let r = separations(h);
+        for quad in r.chunks_exact(4) {
+            let rx = Vec4::new(quad[0].x, quad[1].x, quad[2].x, quad[3].x);
+            let ry = Vec4::new(quad[0].y, quad[1].y, quad[2].y, quad[3].y);
+            let rz = Vec4::new(quad[0].z, quad[1].z, quad[2].z, quad[3].z);
+            let factors = gradient.factors4(rx * rx + ry * ry + rz * rz).to_array();
+            let [gx, gy, gz] = gradient.gradients4(rx, ry, rz);
+            let (gx, gy, gz) = (gx.to_array(), gy.to_array(), gz.to_array());
+            for (k, &r) in quad.iter().enumerate() {
+                let one = gradient.gradient1(r);
+                assert_eq!(
+                    factors[k].to_bits(),
+                    gradient.factor1(r.length_squared()).to_bits()
+                );
+                assert_eq!([gx[k], gy[k], gz[k]], one.to_array(), "at {r}");
+                assert_eq!(gradient.gradient1(-r), -one);
+            }
+        }
+    }
+
+    #[test]
+    fn gradient_lanes_are_the_one_pair_forms() {
+        let (h, d) = (0.02, 0.01);
+        let poly6 = Poly6::new(h).unwrap();
+        check_lanes(&Spiky::new(h).unwrap(), h);
+        check_lanes(&ScaledCubic::matching(&poly6, h, d).unwrap(), h);
+    }
+
+    #[test]
+    fn the_scaled_cubic_sums_a_lattice_to_the_poly6_density() {
+        // The scale's definition: an interior particle of the lattice of spacing d sums the
+        // same kernel weight with both kernels.
+        let (h, d) = (0.02, 0.01);
+        let poly6 = Poly6::new(h).unwrap();
+        let cubic = ScaledCubic::matching(&poly6, h, d).unwrap();
+        let (mut with_poly6, mut with_cubic) = (0.0f64, 0.0f64);
+        for i in -2..=2 {
+            for j in -2..=2 {
+                for k in -2..=2 {
+                    let r = Vec3::new(i as f32, j as f32, k as f32) * d;
+                    with_poly6 += f64::from(poly6.value1(r));
+                    with_cubic += f64::from(cubic.value1(r));
+                }
+            }
+        }
+        assert!((with_cubic / with_poly6 - 1.0).abs() < 1e-6);
     }
 }

@@ -2,7 +2,7 @@
 //! summed back in list order, so every result is bit for bit that of the one-pair loop.
 
 use glam::{Vec3, Vec4};
-use springsph_kernels::{Poly6, SmoothingKernel};
+use springsph_kernels::{KernelGradient, Poly6, SmoothingKernel, Spiky};
 
 /// A kernel value as the weighted sums see it: four lanes at once and one pair, the lanes
 /// bit-for-bit the one-pair form.
@@ -22,6 +22,43 @@ impl LaneValue for Poly6 {
     #[inline(always)]
     fn value1(&self, r: Vec3) -> f32 {
         self.value(r)
+    }
+}
+
+/// A kernel gradient as the pair loops see it, in two forms, each with four lanes bit for bit
+/// its one-pair form: a factor `g` with `∇W(r) = g r` that the loops fold into their pair
+/// weight before multiplying by `r`, and the vector `∇W(r)` itself.
+pub(crate) trait LaneGradient: Copy + Send + Sync {
+    /// The factor `g(r²)` of one pair.
+    fn factor1(&self, r2: f32) -> f32;
+    /// The factors of four squared distances.
+    fn factors4(&self, r2: Vec4) -> Vec4;
+    /// `∇W(r)` of one separation, antisymmetric bit for bit.
+    fn gradient1(&self, r: Vec3) -> Vec3;
+    /// `∇W` of four separations, given by components.
+    fn gradients4(&self, rx: Vec4, ry: Vec4, rz: Vec4) -> [Vec4; 3];
+}
+
+impl LaneGradient for Spiky {
+    #[inline(always)]
+    fn factor1(&self, r2: f32) -> f32 {
+        self.gradient_factor_r2(r2)
+    }
+
+    #[inline(always)]
+    fn factors4(&self, r2: Vec4) -> Vec4 {
+        self.gradient_factor_r2_x4(r2)
+    }
+
+    #[inline(always)]
+    fn gradient1(&self, r: Vec3) -> Vec3 {
+        self.gradient(r)
+    }
+
+    #[inline(always)]
+    fn gradients4(&self, rx: Vec4, ry: Vec4, rz: Vec4) -> [Vec4; 3] {
+        let g = self.gradient_factor_r2_x4(rx * rx + ry * ry + rz * rz);
+        [rx * g, ry * g, rz * g]
     }
 }
 
@@ -102,3 +139,4 @@ pub(crate) fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {
         *sum += Vec3::new(x[k], y[k], z[k]);
     }
 }
+

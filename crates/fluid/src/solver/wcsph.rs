@@ -3,30 +3,50 @@
 
 use super::core::{integrate, partner_view, FluidSolver, StepReport};
 use super::eos::pressure;
-use super::kernel_set::Kernels;
 use super::lanes::{
     add_kernel_terms, add_lanes, add_relative_velocity_terms, gather4, quads, separations4,
+    LaneGradient, LaneValue,
 };
 use super::pairs::{wall_contact_factor4, wall_contact_term, PressurePair};
 use super::scratch::PairTerms;
 use super::walls::Walls;
 use crate::boundary::Boundary;
 use crate::error::FluidError;
-use crate::params::{FluidParams, PressureForce};
+use crate::params::{FluidParams, PressureForce, WcsphKernels};
 use crate::partner::{FluidPairs, PartnerParticles, PartnerView};
 use crate::state::FluidState;
 use crate::timing::Lap;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
-use springsph_kernels::{KernelGradient, KernelLaplacian, SmoothingKernel};
+use springsph_kernels::{KernelLaplacian, Viscosity};
 use springsph_neighbors::NeighborList;
 
 impl FluidSolver {
-    /// The WCSPH step, after the neighbour search: densities and pressures (eqs. 3–4), wall
-    /// and partner pressures, forces (eq. 5, viscosity, walls, gravity), time step, symplectic
-    /// Euler.
+    /// The WCSPH step, after the neighbour search, with the kernels
+    /// [`FluidParams::wcsph_kernels`] names.
     pub(super) fn step_wcsph(
         &mut self,
+        partners: Option<PartnerParticles<'_>>,
+        lap: Lap,
+    ) -> Result<StepReport, FluidError> {
+        let kernels = self.kernels;
+        match self.params.wcsph_kernels {
+            WcsphKernels::Muller => {
+                self.step_wcsph_with(kernels.poly6, kernels.spiky, partners, lap)
+            }
+            WcsphKernels::CubicSpline => {
+                self.step_wcsph_with(kernels.cubic, kernels.cubic, partners, lap)
+            }
+        }
+    }
+
+    /// The WCSPH step with `density` for the density sums and `gradient` for the pressure
+    /// force: densities and pressures (eqs. 3–4), wall and partner pressures, forces (eq. 5,
+    /// viscosity, walls, gravity), time step, symplectic Euler.
+    fn step_wcsph_with(
+        &mut self,
+        density: impl LaneValue + Sync,
+        gradient: impl LaneGradient,
         partners: Option<PartnerParticles<'_>>,
         mut lap: Lap,
     ) -> Result<StepReport, FluidError> {
@@ -34,7 +54,7 @@ impl FluidSolver {
         let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
         density_and_pressure(
             &self.params,
-            &self.kernels,
+            &density,
             &mut self.state,
             &self.boundary,
             fluid_lists,
@@ -50,7 +70,7 @@ impl FluidSolver {
         lap.lap(&mut self.phase_times.boundary);
         accelerations(
             &self.params,
-            &self.kernels,
+            (&gradient, &self.kernels.viscosity),
             &mut self.state,
             Walls {
                 boundary: &self.boundary,
@@ -62,7 +82,7 @@ impl FluidSolver {
             partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
             &self.pair_terms,
         );
-        self.compute_partner_forces(partners.as_ref(), FluidPairs::Wcsph)?;
+        self.compute_partner_forces(partners.as_ref(), FluidPairs::Wcsph, &gradient)?;
         lap.lap(&mut self.phase_times.forces);
         let (dt, limit) = self.choose_dt();
         let finite = integrate(&mut self.state, dt, self.velocity_damping);
@@ -82,11 +102,11 @@ impl FluidSolver {
     }
 }
 
-/// Paper eq. 3 (`ρ_i = Σ_j m_j W_poly6`, self included) plus the walls' `ψ_b = ρ0_i V_b`, then
-/// eq. 4 (or Tait) for the pressure.
-fn density_and_pressure(
+/// Paper eq. 3 (`ρ_i = Σ_j m_j W`, self included, `W` poly6 with the paper's kernels) plus the
+/// walls' `ψ_b = ρ0_i V_b`, then eq. 4 (or Tait) for the pressure.
+fn density_and_pressure<D: LaneValue + Sync>(
     params: &FluidParams,
-    kernels: &Kernels,
+    kernel: &D,
     state: &mut FluidState,
     boundary: &Boundary,
     fluid_lists: &NeighborList,
@@ -103,8 +123,7 @@ fn density_and_pressure(
     } = state;
     let (positions, masses, rest_densities) = (&*positions, &*masses, &*rest_densities);
     let (wall_positions, wall_volumes) = (boundary.positions(), boundary.volumes());
-    let poly6 = kernels.poly6;
-    let w0 = poly6.value_r2(0.0);
+    let w0 = kernel.value1(Vec3::ZERO);
     densities
         .par_iter_mut()
         .zip(pressures.par_iter_mut())
@@ -112,10 +131,10 @@ fn density_and_pressure(
         .for_each(|(i, (density, p))| {
             let x = positions[i];
             let mut rho = masses[i] * w0;
-            rho = add_kernel_terms(rho, &poly6, x, fluid_lists.neighbors(i), positions, masses);
+            rho = add_kernel_terms(rho, kernel, x, fluid_lists.neighbors(i), positions, masses);
             let wall = add_kernel_terms(
                 0.0,
-                &poly6,
+                kernel,
                 x,
                 wall_lists.neighbors(i),
                 wall_positions,
@@ -125,7 +144,7 @@ fn density_and_pressure(
             if let Some(partner) = &partners {
                 for &b in partner.lists.neighbors(i) {
                     let b = b as usize;
-                    rho += partner.masses[b] * poly6.value(x - partner.positions[b]);
+                    rho += partner.masses[b] * kernel.value1(x - partner.positions[b]);
                 }
             }
             *density = rho;
@@ -133,14 +152,15 @@ fn density_and_pressure(
         });
 }
 
-/// Paper eq. 5 (symmetric pressure force with the spiky gradient), the Müller viscosity force,
+/// Paper eq. 5 (symmetric pressure force with `gradient`, the spiky one with the paper's
+/// kernels), the Müller viscosity force,
 /// the wall pressure (and friction, if `boundary_viscosity > 0`), and gravity, divided by the
 /// density: accelerations. A wall particle acts as mass `ψ_b = ρ0_i V_b` with its own density
 /// and pressure in the same symmetric form as a fluid neighbour.
 #[allow(clippy::too_many_arguments)]
-fn accelerations(
+fn accelerations<G: LaneGradient>(
     params: &FluidParams,
-    kernels: &Kernels,
+    (gradient, viscosity): (&G, &Viscosity),
     state: &mut FluidState,
     walls: Walls<'_>,
     fluid_lists: &NeighborList,
@@ -166,9 +186,6 @@ fn accelerations(
         &*pressures,
         &*rest_densities,
     );
-    let Kernels {
-        spiky, viscosity, ..
-    } = *kernels;
     let mu = params.viscosity;
     let mu_wall = params.boundary_viscosity;
     let d = params.particle_spacing;
@@ -204,7 +221,7 @@ fn accelerations(
                 } else {
                     gather4(j, |j| masses[j]) * (Vec4::splat(p_over_i) + gather4(j, |j| p_over[j]))
                 };
-                let g = spiky.gradient_factor_r2_x4(r2) * factor;
+                let g = gradient.factors4(r2) * factor;
                 add_lanes(&mut pressure_sum, rx * g, ry * g, rz * g);
                 if mu > 0.0 {
                     let w = gather4(j, |j| volume[j]) * viscosity.laplacian_r2_x4(r2);
@@ -220,7 +237,7 @@ fn accelerations(
                 } else {
                     masses[j] * (p_over_i + p_over[j])
                 };
-                pressure_sum += r * (spiky.gradient_factor_r2(r2) * factor);
+                pressure_sum += r * (gradient.factor1(r2) * factor);
                 if mu > 0.0 {
                     viscous_sum += (velocities[j] - v) * (volume[j] * viscosity.laplacian_r2(r2));
                 }
@@ -240,7 +257,7 @@ fn accelerations(
                     let r = x - partner.positions[b];
                     let (m_b, rho_b) = (partner.masses[b], partner.densities[b]);
                     partner_contact += wall_contact_term(r, 0.5 * d, m_b / fluid_rest_density);
-                    pressure_sum += spiky.gradient(r) * pair(m_b, rho_b, partner.pressures[b]);
+                    pressure_sum += gradient.gradient1(r) * pair(m_b, rho_b, partner.pressures[b]);
                     if mu > 0.0 {
                         viscous_sum += (partner.velocities[b] - v)
                             * (partner.viscous_masses[b] / rho_b * viscosity.laplacian(r));
@@ -249,7 +266,7 @@ fn accelerations(
             }
             let (wall_pressure, wall_friction, wall_contact) = wall_terms(
                 &walls,
-                kernels,
+                (gradient, viscosity),
                 (mu_wall, d),
                 (x, v, rest_densities[i]),
                 &pairing,
@@ -266,9 +283,9 @@ fn accelerations(
 /// where that applies: the pressure sum, the friction sum and the contact term over its wall
 /// neighbours `neighbors` (mass ψ_b = ρ0_i V_b, the walls' own density and pressure), four
 /// pairs at a time and lane by lane the one-pair loop.
-fn wall_terms(
+fn wall_terms<G: LaneGradient>(
     walls: &Walls<'_>,
-    kernels: &Kernels,
+    (gradient, viscosity): (&G, &Viscosity),
     (mu_wall, d): (f32, f32),
     (x, v, rest_density): (Vec3, Vec3, f32),
     pairing: &PressurePair,
@@ -277,9 +294,6 @@ fn wall_terms(
     let (wall_positions, wall_volumes) = (walls.boundary.positions(), walls.boundary.volumes());
     let (wall_densities, wall_pressures) = (walls.densities, walls.pressures);
     let wall_friction_factors = walls.boundary.friction_factors();
-    let Kernels {
-        spiky, viscosity, ..
-    } = *kernels;
     let mut wall_pressure = Vec3::ZERO;
     let mut wall_friction = Vec3::ZERO;
     let mut wall_contact = Vec3::ZERO;
@@ -297,13 +311,8 @@ fn wall_terms(
             gather4(b, |b| wall_densities[b]),
             gather4(b, |b| wall_pressures[b]),
         );
-        let g = spiky.gradient_factor_r2_x4(r2);
-        add_lanes(
-            &mut wall_pressure,
-            rx * g * factor,
-            ry * g * factor,
-            rz * g * factor,
-        );
+        let [gx, gy, gz] = gradient.gradients4(rx, ry, rz);
+        add_lanes(&mut wall_pressure, gx * factor, gy * factor, gz * factor);
         if mu_wall > 0.0 {
             let w =
                 gather4(b, |b| wall_friction_factors[b]) * volumes * viscosity.laplacian_r2_x4(r2);
@@ -321,7 +330,7 @@ fn wall_terms(
         wall_contact += wall_contact_term(r, d, wall_volumes[b]);
         let psi = rest_density * wall_volumes[b];
         wall_pressure +=
-            spiky.gradient(r) * pairing.factor(psi, wall_densities[b], wall_pressures[b]);
+            gradient.gradient1(r) * pairing.factor(psi, wall_densities[b], wall_pressures[b]);
         if mu_wall > 0.0 {
             wall_friction -=
                 v * (wall_friction_factors[b] * wall_volumes[b] * viscosity.laplacian(r));

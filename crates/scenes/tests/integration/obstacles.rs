@@ -104,7 +104,7 @@ fn a_block_in_still_water_displaces_it_holds_it_out_and_feels_rho_g_depth() {
             .series(name)
             .unwrap()
             .into_iter()
-            .filter(|s| s.0 >= 0.6)
+            .filter(|s| s.0 >= 0.8)
             .map(|s| s.1)
             .collect();
         late.iter().sum::<f64>() / late.len() as f64

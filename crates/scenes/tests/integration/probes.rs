@@ -6,7 +6,7 @@ use springsph_scenes::{run, Finished, RunOptions, Scene};
 
 use crate::common::{assert_refused, builtin_with, KeepProbes};
 
-/// The built-in `hydrostatic` column (0.2 m deep, d = 1 cm, 1 s with 0.4 s of settling) with
+/// The built-in `hydrostatic` column (0.2 m deep, d = 1 cm, 1.4 s with 0.6 s of settling) with
 /// gauges and sensors, without frames.
 fn column_with_probes() -> Scene {
     let probes = r#"
@@ -53,19 +53,19 @@ fn probes_on_a_resting_column_read_its_depth_and_rho_g_h_minus_y() {
     let depth = 0.2;
     let rho_g = 1000.0 * 9.81;
     let d = 0.01;
-    // The settled part: after the settling phase (0.4 s) and the transient it leaves.
+    // The settled part: after the settling phase (0.6 s) and the transient it leaves.
     let settled_mean = |name: &str| {
         let series = probes.series(name).unwrap();
         let late: Vec<f64> = series
             .iter()
-            .filter(|(t, _)| *t >= 0.6)
+            .filter(|(t, _)| *t >= 0.8)
             .map(|s| s.1)
             .collect();
-        assert!(late.len() >= 350, "{name}: {} samples", late.len());
+        assert!(late.len() >= 550, "{name}: {} samples", late.len());
         late.iter().sum::<f64>() / late.len() as f64
     };
-    // 1000 samples per simulated second over 1 s, the first at t = 0.
-    assert!((1000..=1002).contains(&metrics.probes.as_ref().unwrap().probe_samples));
+    // 1000 samples per simulated second over 1.4 s, the first at t = 0.
+    assert!((1400..=1402).contains(&metrics.probes.as_ref().unwrap().probe_samples));
     // The free surface of a particle column is defined to within its top particles' extent:
     // their centres sit half a spacing below it.
     let centre = settled_mean("H_centre");
@@ -73,10 +73,13 @@ fn probes_on_a_resting_column_read_its_depth_and_rho_g_h_minus_y() {
     // On the wall's face too: the share of the open space divides the wall out.
     let wall = settled_mean("H_wall");
     assert!((wall - depth).abs() <= 0.5 * d, "wall gauge {wall} m");
-    // Pressures. The bound: the solver's own hydrostatic error at this resolution, which the
-    // hydrostatic validation bounds by 4 % of ρ0 g H at the floor, plus 1 % for the sensor (a
-    // kernel average of a linear profile is unbiased; what is left is its sampling of the
-    // particles' acoustic noise).
+    // Pressures. The bound: the solver's own hydrostatic error at this resolution, 4 % of
+    // ρ0 g H, plus 1 % for the sensor (a kernel average of a linear profile is unbiased; what
+    // is left is its sampling of the particles' acoustic noise). The hydrostatic validation
+    // bounds the error by 1 % at the floor, but a wall sensor reads the first fluid layers
+    // along the wall, whose pressures alternate from layer to layer by a few percent of
+    // ρ0 g H about the interior's (docs/performance.md, "Kernels"); the 4 % is the bound the
+    // validation gave the column as a whole before it measured the floor alone.
     let bound = 0.05 * rho_g * depth;
     for (name, y) in [
         ("P_wall_05", 0.05),

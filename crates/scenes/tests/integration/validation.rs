@@ -20,11 +20,11 @@ fn hydrostatic_bottom_pressure_matches_rho_g_h() {
         .unwrap();
     let (m, table) = run_scene(&scene);
     let get = |k: &str| m[k].as_f64().unwrap();
-    // Measured +2.0 % (2026-12-12), +1.4 % and +3.0 % (2026-12-15, with the neighbour lists
-    // summed in two different orders): the settled column's time mean moves by about a
-    // percent with rounding, so the bound leaves that margin.
+    // Within the 1 % of ρ0 g H that issue 19 asks of WCSPH at the default resolution, with the
+    // scene's cubic-spline kernels. Measured 2026-12-18: −0.36 %; −0.30 to −0.53 % with the
+    // sums in other orders (no skin, reorder every 16 steps or never).
     let error = get("bottom_pressure_error");
-    assert!(error.abs() <= 0.04, "bottom pressure off by {error}");
+    assert!(error.abs() <= 0.01, "bottom pressure off by {error}");
     assert!(
         get("max_density_error") <= 0.01,
         "{}",
@@ -45,6 +45,58 @@ fn hydrostatic_bottom_pressure_matches_rho_g_h() {
         "still water moves at {}",
         get("max_speed_m_s")
     );
+}
+
+#[test]
+fn hydrostatic_pressure_with_the_paper_kernels_reads_high_by_their_mismatch() {
+    // The paper's kernels (poly6 density, spiky gradient) on the same column. The spiky
+    // gradient recovers less of ∇p than the poly6 density implies: by 1/1.056 on the rest
+    // lattice and 1/1.085 on the settled particles (their kernel moments, docs/performance.md),
+    // so the column settles high, by less than that deficit. Measured 2026-12-18: +4.3 %
+    // (+1.4 to +3.6 % with the earlier 0.4 s settling).
+    let scene = builtin("hydrostatic")
+        .unwrap()
+        .with_override("output.frames=false")
+        .unwrap()
+        .with_override("fluid.wcsph_kernels=muller")
+        .unwrap()
+        .with_override("output.render.pictures=0")
+        .unwrap();
+    let (m, _) = run_scene(&scene);
+    let error = m["bottom_pressure_error"].as_f64().unwrap();
+    assert!(
+        (0.0..=0.085).contains(&error),
+        "bottom pressure off by {error}"
+    );
+    assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
+}
+
+#[test]
+fn still_water_stays_still_at_a_support_of_three_spacings_with_the_cubic_kernels() {
+    // h = 3 d (three wall layers to cover the support). With the paper's kernels the same
+    // column's kinetic energy grows e-fold about every 7 ms from the start and its fastest
+    // particle reaches 1.9 m/s by 0.5 s (2026-12-18); with the cubic spline it read 0.07 m/s.
+    // The bound: a particle faster than √(2 g d) = 0.44 m/s has gained more than the energy of
+    // a fall through one spacing, which still water cannot give it.
+    let mut scene = builtin("hydrostatic").unwrap();
+    for o in [
+        "output.frames=false",
+        "output.render.pictures=0",
+        "fluid.support_radius=0.03",
+        "tank.wall_layers=3",
+        "settle_time=0.2",
+        "duration=0.5",
+    ] {
+        scene = scene.with_override(o).unwrap();
+    }
+    let (m, _) = run_scene(&scene);
+    let speed = m["max_speed_m_s"].as_f64().unwrap();
+    assert!(
+        speed < (2.0 * 9.81 * 0.01f64).sqrt(),
+        "still water moves at {speed} m/s"
+    );
+    assert!(m["max_density_error"].as_f64().unwrap() <= 0.01);
+    assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
 }
 
 #[test]
