@@ -139,4 +139,3 @@ pub(crate) fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {
         *sum += Vec3::new(x[k], y[k], z[k]);
     }
 }
-
