@@ -200,7 +200,7 @@ impl FluidSolver {
         // Walls and partners read the solved pressures (outputs, body forces).
         self.boundary_pressures(partners.as_ref())?;
         lap.lap(&mut self.phase_times.boundary);
-        // The fluid's pairs with partners used the cubic spline's gradient (`source_terms`),
+        // The fluid's pairs with partners used the cubic spline's gradient (`setup`),
         // so their opposites on the partners use it too.
         let cubic = self.kernels.cubic;
         self.compute_partner_forces(
