@@ -157,6 +157,8 @@ impl FluidSolver {
         let mut chebyshev = ChebyshevWeights::new(spectral_radius);
         // The compression where the current run of extrapolations started.
         let mut run_start_error = f64::INFINITY;
+        let mut relaxation = relaxation;
+        let mut divergence = DivergenceGuard::new(max_density_error);
         // Written by every update, read only from the first extrapolated one on.
         scratch
             .previous_pressure
@@ -177,6 +179,17 @@ impl FluidSolver {
                 break;
             }
             if weight == 1.0 {
+                if divergence.diverged(error) {
+                    // Start the step's solve again, from its warm start, at half the relaxation.
+                    relaxation *= 0.5;
+                    scratch.pressure.clear();
+                    scratch
+                        .pressure
+                        .extend(self.state.pressures.iter().map(|&p| 0.5 * p));
+                    chebyshev.restart();
+                    run_start_error = f64::INFINITY;
+                    continue;
+                }
                 run_start_error = error;
             } else if error > run_start_error {
                 // The extrapolation made the iterate worse than where it began (clamped
@@ -454,6 +467,48 @@ fn setup(
         });
 }
 
+/// Watches the plain (unextrapolated) iterations of one step's solve for divergence. Relaxed
+/// Jacobi converges only while the relaxation ω times the largest eigenvalue of `D⁻¹A` stays
+/// below 2, and a kernel wider than two spacings couples each particle to more neighbours, so
+/// that the default ω = 0.5 diverged at 2.5 d (docs/performance.md). A converging solve's
+/// compression falls; a plain iteration that reads more than [`Self::FACTOR`] times the
+/// smallest compression the step has seen (or the tolerance, if larger) is diverging: the
+/// caller halves ω and starts again, at most [`Self::MAX_RESTARTS`] times a step.
+#[derive(Debug, Clone, Copy)]
+struct DivergenceGuard {
+    tolerance: f64,
+    smallest: f64,
+    restarts: u32,
+}
+
+impl DivergenceGuard {
+    /// How far past its smallest value a plain iteration's compression must grow.
+    const FACTOR: f64 = 10.0;
+    /// Halvings of ω per step at most (ω/16 after them).
+    const MAX_RESTARTS: u32 = 4;
+
+    fn new(tolerance: f32) -> Self {
+        Self {
+            tolerance: f64::from(tolerance),
+            smallest: f64::INFINITY,
+            restarts: 0,
+        }
+    }
+
+    /// True if `error`, a plain iteration's mean compression, shows divergence and a restart
+    /// is left; it then counts the restart and forgets the errors seen.
+    fn diverged(&mut self, error: f64) -> bool {
+        let limit = Self::FACTOR * self.smallest.max(self.tolerance);
+        if error > limit && self.restarts < Self::MAX_RESTARTS {
+            self.restarts += 1;
+            self.smallest = f64::INFINITY;
+            return true;
+        }
+        self.smallest = self.smallest.min(error);
+        false
+    }
+}
+
 /// The weights of Chebyshev semi-iterative acceleration (Golub & Varga 1961; Wang 2015 applies
 /// it to position-based dynamics) of a stationary iteration of spectral radius `ρ`: the
 /// iterate becomes `p_{k+1} = ω_{k+1} (p̂_{k+1} − p_{k−1}) + p_{k−1}`, `p̂_{k+1}` being the plain
@@ -596,5 +651,41 @@ fn jacobi_update(
         0.0
     } else {
         deterministic_sum(n, |i| f64::from(compression[i])) / n as f64
+    }
+}
+
+#[cfg(test)]
+mod divergence_tests {
+    use super::DivergenceGuard;
+
+    #[test]
+    fn a_converging_solve_never_restarts() {
+        let mut guard = DivergenceGuard::new(1e-3);
+        // Falling compressions, and one that rises from below the tolerance to 5 times it
+        // (clamped pressures can do that): neither is divergence.
+        for error in [0.05, 0.02, 0.01, 0.004, 0.002, 0.0011, 1e-5, 5e-3, 1e-3] {
+            assert!(!guard.diverged(error), "restarted at {error}");
+        }
+    }
+
+    #[test]
+    fn a_diverging_solve_restarts_at_most_four_times() {
+        let mut guard = DivergenceGuard::new(1e-3);
+        let mut restarts = 0;
+        let mut error = 0.002;
+        for _ in 0..200 {
+            if guard.diverged(error) {
+                restarts += 1;
+                error = 0.002;
+            } else {
+                error *= 1.5;
+            }
+        }
+        assert_eq!(restarts, DivergenceGuard::MAX_RESTARTS);
+        // The first restart comes once the compression has grown tenfold past its smallest.
+        let mut guard = DivergenceGuard::new(1e-3);
+        assert!(!guard.diverged(0.002));
+        assert!(!guard.diverged(0.0199));
+        assert!(guard.diverged(0.0201));
     }
 }

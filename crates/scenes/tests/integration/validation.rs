@@ -277,3 +277,28 @@ fn iisph_membrane_holds_the_poured_fluid() {
     assert!(m["max_speed_m_s"].as_f64().unwrap() < 3.5);
     assert!(m["min_length_ratio_density"].as_f64().unwrap() < 0.5);
 }
+
+#[test]
+fn iisph_still_water_at_a_support_of_two_and_a_half_spacings_does_not_blow_up() {
+    // At h = 2.5 d the solve's relaxed Jacobi iteration diverges at the default relaxation 0.5:
+    // without the divergence guard (`DivergenceGuard` in crates/fluid/src/solver/iisph.rs) this
+    // column blew up in its third step (2026-12-18). With it the solve halves the relaxation
+    // where it must. Measured: 0.063 m/s over 0.5 s. The bound is the still-water one of
+    // `still_water_stays_still_at_a_support_of_three_spacings_with_the_cubic_kernels`.
+    let m = iisph_run(
+        "hydrostatic",
+        &[
+            IISPH_STEP,
+            "fluid.support_radius=0.025",
+            "tank.wall_layers=3",
+            "settle_time=0.2",
+            "duration=0.5",
+        ],
+    );
+    let speed = m["max_speed_m_s"].as_f64().unwrap();
+    assert!(
+        speed < (2.0 * 9.81 * 0.01f64).sqrt(),
+        "still water moves at {speed} m/s"
+    );
+    assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
+}
