@@ -106,21 +106,29 @@ proptest! {
 
 #[test]
 fn lattice_mass_gives_rest_density_inside_a_block() {
-    let params = FluidParams::water(0.01);
-    let mass = sampling::lattice_mass(&params).unwrap();
-    let block = sampling::block(Vec3::ZERO, Vec3::splat(0.1), 0.01).unwrap();
-    let centre = block
-        .iter()
-        .position(|p| (*p - Vec3::splat(0.055)).length() < 1e-4)
-        .unwrap();
-    let state = FluidState::new(block, mass, params.rest_density).unwrap();
-    let mut params0 = params.clone();
-    params0.gravity = [0.0; 3];
-    params0.time_step = TimeStepPolicy::Fixed { dt: 1e-9 };
-    let mut solver = FluidSolver::new(params0, state, Boundary::empty()).unwrap();
-    solver.step().unwrap();
-    let rho = solver.state().densities()[centre];
-    assert!((rho - 1000.0).abs() < 0.01, "interior density {rho}");
+    // With either kernel pair: the masses are calibrated on poly6, and the cubic spline is
+    // scaled to sum a lattice as poly6 does.
+    for kernels in [WcsphKernels::Muller, WcsphKernels::CubicSpline] {
+        let mut params = FluidParams::water(0.01);
+        params.wcsph_kernels = kernels;
+        let mass = sampling::lattice_mass(&params).unwrap();
+        let block = sampling::block(Vec3::ZERO, Vec3::splat(0.1), 0.01).unwrap();
+        let centre = block
+            .iter()
+            .position(|p| (*p - Vec3::splat(0.055)).length() < 1e-4)
+            .unwrap();
+        let state = FluidState::new(block, mass, params.rest_density).unwrap();
+        let mut params0 = params.clone();
+        params0.gravity = [0.0; 3];
+        params0.time_step = TimeStepPolicy::Fixed { dt: 1e-9 };
+        let mut solver = FluidSolver::new(params0, state, Boundary::empty()).unwrap();
+        solver.step().unwrap();
+        let rho = solver.state().densities()[centre];
+        assert!(
+            (rho - 1000.0).abs() < 0.01,
+            "{kernels:?}: interior density {rho}"
+        );
+    }
 }
 
 #[test]

@@ -101,7 +101,6 @@ impl LaneGradient for ScaledCubic {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::lanes::{LaneGradient, LaneValue};
 
     /// Separations from the origin to past the support, on and off the axes.
     fn separations(h: f32) -> Vec<Vec3> {
@@ -143,25 +142,5 @@ mod tests {
         let poly6 = Poly6::new(h).unwrap();
         check_lanes(&Spiky::new(h).unwrap(), h);
         check_lanes(&ScaledCubic::matching(&poly6, h, d).unwrap(), h);
-    }
-
-    #[test]
-    fn the_scaled_cubic_sums_a_lattice_to_the_poly6_density() {
-        // The scale's definition: an interior particle of the lattice of spacing d sums the
-        // same kernel weight with both kernels.
-        let (h, d) = (0.02, 0.01);
-        let poly6 = Poly6::new(h).unwrap();
-        let cubic = ScaledCubic::matching(&poly6, h, d).unwrap();
-        let (mut with_poly6, mut with_cubic) = (0.0f64, 0.0f64);
-        for i in -2..=2 {
-            for j in -2..=2 {
-                for k in -2..=2 {
-                    let r = Vec3::new(i as f32, j as f32, k as f32) * d;
-                    with_poly6 += f64::from(poly6.value1(r));
-                    with_cubic += f64::from(cubic.value1(r));
-                }
-            }
-        }
-        assert!((with_cubic / with_poly6 - 1.0).abs() < 1e-6);
     }
 }

@@ -73,13 +73,13 @@ fn probes_on_a_resting_column_read_its_depth_and_rho_g_h_minus_y() {
     // On the wall's face too: the share of the open space divides the wall out.
     let wall = settled_mean("H_wall");
     assert!((wall - depth).abs() <= 0.5 * d, "wall gauge {wall} m");
-    // Pressures. The bound: the solver's own hydrostatic error at this resolution, 4 % of
-    // ρ0 g H, plus 1 % for the sensor (a kernel average of a linear profile is unbiased; what
-    // is left is its sampling of the particles' acoustic noise). The hydrostatic validation
-    // bounds the error by 1 % at the floor, but a wall sensor reads the first fluid layers
-    // along the wall, whose pressures alternate from layer to layer by a few percent of
-    // ρ0 g H about the interior's (docs/performance.md, "Kernels"); the 4 % is the bound the
-    // validation gave the column as a whole before it measured the floor alone.
+    // Pressures. The bound: the solver's own pressure error where the sensors sit, plus 1 %
+    // for the sensor (a kernel average of a linear profile is unbiased; what is left is its
+    // sampling of the particles' acoustic noise). The hydrostatic validation bounds the error
+    // by 1 % at the floor in the column's middle, but a wall sensor reads the first particle
+    // layers along the wall, whose own pressures spread from −2.5 % to +3.9 % of ρ0 g H about
+    // ρ0 g (H − y) (the particles themselves, not a sensor: docs/performance.md, "Kernels",
+    // "Near the walls"): 4 % for the solver, 5 % in all.
     let bound = 0.05 * rho_g * depth;
     for (name, y) in [
         ("P_wall_05", 0.05),
