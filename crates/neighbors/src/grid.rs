@@ -141,6 +141,7 @@ impl GridGeometry {
         const SPAN: usize = (2 * CELLS_PER_RADIUS + 1) as usize;
         let (c, f) = self.locate(p);
         query.cell = c;
+        query.linear_cell = ((c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]) as usize;
         query.rows_len = 0;
         // Squared gap, in cell units, from the point to the cell at offset o per axis
         // (index o + R): the distance to the near face of that cell.
@@ -252,6 +253,9 @@ pub(crate) struct BucketTable {
     /// The sorted points' coordinates by axis (x, y, z), so the scan loads four candidates'
     /// coordinates as one lane each.
     sorted_xyz: [Vec<f32>; 3],
+    /// `sorted_rank[i]`: where particle `i` lies in the sorted arrays (the inverse of
+    /// `sorted_index`).
+    sorted_rank: Vec<u32>,
     buckets: Vec<u32>,
 }
 
@@ -272,6 +276,8 @@ pub(crate) struct QueryScratch {
 #[derive(Debug)]
 pub(crate) struct QueryPoint {
     cell: [i64; 3],
+    /// `cell` as a linear cell index (dense order: x fastest, then y, then z).
+    linear_cell: usize,
     /// `(first cell, one past the last cell)` of each reachable row, as linear cell indices.
     rows: [(usize, usize); ROWS],
     rows_len: usize,
@@ -281,6 +287,7 @@ impl Default for QueryPoint {
     fn default() -> Self {
         Self {
             cell: [0; 3],
+            linear_cell: 0,
             rows: [(0, 0); ROWS],
             rows_len: 0,
         }
@@ -379,12 +386,14 @@ impl BucketTable {
         for axis in &mut self.sorted_xyz {
             axis.resize(n, 0.0);
         }
+        self.sorted_rank.resize(n, 0);
         let [xs, ys, zs] = &mut self.sorted_xyz;
         for i in (0..n).rev() {
             let b = buckets[i] as usize;
             self.starts[b] -= 1;
             let slot = self.starts[b] as usize;
             self.sorted_index[slot] = i as u32;
+            self.sorted_rank[i] = slot as u32;
             let p = positions[i];
             (xs[slot], ys[slot], zs[slot]) = (p.x, p.y, p.z);
         }
@@ -458,6 +467,44 @@ impl BucketTable {
                 self.scan(g, p, ranges, skip, out, used);
             }
         }
+    }
+
+    /// Whether the table is one bucket per cell (so [`gather_forward`](Self::gather_forward)
+    /// applies).
+    pub(crate) fn is_dense(&self) -> bool {
+        self.mode == Mode::Dense
+    }
+
+    /// Like [`gather`](Self::gather) in a self-search of a dense table, but only the half of
+    /// the candidates after particle `i` in bucket order (its own cell's later particles and
+    /// the rows of later cells): each pair is found once, by the particle that sorts first,
+    /// and [`NeighborList::symmetrize_from`](crate::list::NeighborList) adds the other half.
+    #[inline]
+    pub(crate) fn gather_forward(
+        &self,
+        g: &GridGeometry,
+        p: Vec3,
+        i: u32,
+        query: &QueryPoint,
+        out: &mut Vec<u32>,
+        used: &mut usize,
+    ) {
+        debug_assert!(self.is_dense());
+        let starts = &self.starts;
+        let own = query.linear_cell;
+        let after_self = self.sorted_rank[i as usize] as usize + 1;
+        let ranges = query.rows[..query.rows_len]
+            .iter()
+            .filter(move |&&(_, last)| last > own)
+            .map(move |&(first, last)| {
+                let start = if first <= own {
+                    after_self
+                } else {
+                    starts[first] as usize
+                };
+                (start, starts[last] as usize)
+            });
+        self.scan(g, p, ranges, u32::MAX, out, used);
     }
 
     /// The distance test over candidate ranges of the sorted arrays.

@@ -13,7 +13,11 @@
 //!
 //! **Verlet skin** ([`NeighborSearch::set_skin`], off by default): the grid is scanned with
 //! `h + skin` only when particles have moved enough to need it, and the updates in between filter
-//! those candidates by the current distances: the same lists, fewer scans.
+//! those candidates by the current distances: the same lists, fewer scans. When only a few
+//! particles moved that far, they alone are searched afresh (a refresh) instead of a scan.
+//!
+//! **Half self-search**: a plain scan of a set against itself finds each pair once, from the
+//! particle that sorts first in the grid, and completes the lists by symmetry.
 //!
 //! **Spring-aware search** (Hirato & Kawaguchi 2009, Fig. 1): a set may carry a [`PairFilter`], a
 //! symmetric CSR list of excluded pairs (the spring adjacency of the bodies). Excluded pairs never

@@ -25,6 +25,13 @@ impl NeighborList {
         Self { offsets, indices }
     }
 
+    /// A list from CSR arrays (`offsets` from 0, ascending, ending at `indices.len()`).
+    pub(crate) fn from_parts(offsets: Vec<usize>, indices: Vec<u32>) -> Self {
+        debug_assert_eq!(offsets.first(), Some(&0));
+        debug_assert_eq!(offsets.last(), Some(&indices.len()));
+        Self { offsets, indices }
+    }
+
     /// Number of query particles.
     pub fn len(&self) -> usize {
         self.offsets.len().saturating_sub(1)
@@ -97,27 +104,145 @@ impl NeighborList {
     /// particles): row `t` holds every `i` with `t` among `source`'s neighbours of `i`, in
     /// ascending order. A counting sort, O(pairs + rows), reusing this list's buffers.
     pub(crate) fn transpose_from(&mut self, source: &NeighborList, rows: usize) {
+        self.transpose_with(source, rows, None);
+    }
+
+    /// Makes this list the symmetric completion of `forward`, a self-search's lists in which
+    /// each pair appears once, in the row of one of its two particles (rows ascending): row
+    /// `i` becomes `forward`'s row `i` merged with every `j` whose `forward` row holds `i`, in
+    /// ascending order.
+    pub(crate) fn symmetrize_from(&mut self, forward: &NeighborList) {
+        self.transpose_with(forward, forward.len(), Some(forward));
+    }
+
+    /// The transpose of `source` into `rows` rows, each followed by (and merged with, where
+    /// they overlap) the same row of `own`, if given. The rows are split into one block per
+    /// thread; each block reads the chunks of `source` that reach it (in cell order, about its
+    /// own and the next) and writes only its own rows, so the result does not depend on the
+    /// split. Each row's transposed entries come out ascending, as `source` is read in order.
+    fn transpose_with(&mut self, source: &NeighborList, rows: usize, own: Option<&NeighborList>) {
+        let own_len = |i: usize| own.map_or(0, |own| own.neighbors(i).len());
+        let blocks = rayon::current_num_threads().clamp(1, 64);
+        let block_rows = rows.div_ceil(blocks).max(1);
+        let sources = source.len();
+        // The smallest and largest target of each chunk of `source`'s rows.
+        let reach: Vec<(u32, u32)> = (0..sources.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let span = c * CHUNK..((c + 1) * CHUNK).min(sources);
+                span.fold((u32::MAX, 0), |(lo, hi), j| {
+                    let row = source.neighbors(j);
+                    row.iter()
+                        .fold((lo, hi), |(lo, hi), &t| (lo.min(t), hi.max(t)))
+                })
+            })
+            .collect();
+        // The chunks of source rows that reach rows `first..last`, in order.
+        let reaching = |first: usize, last: usize| {
+            reach
+                .iter()
+                .enumerate()
+                .filter(move |&(_, &(lo, hi))| {
+                    lo != u32::MAX && (lo as usize) < last && (hi as usize) >= first
+                })
+                .map(move |(c, _)| c * CHUNK..((c + 1) * CHUNK).min(sources))
+        };
         self.offsets.clear();
         self.offsets.resize(rows + 1, 0);
-        for &t in &source.indices {
-            self.offsets[t as usize + 1] += 1;
-        }
-        for t in 0..rows {
-            self.offsets[t + 1] += self.offsets[t];
-        }
-        self.indices.resize(source.indices.len(), 0);
-        // offsets[t] is the next free slot of row t; afterwards it is row t's end, which the
-        // shift below turns back into starts.
-        for i in 0..source.len() {
-            for &t in source.neighbors(i) {
-                let slot = &mut self.offsets[t as usize];
-                self.indices[*slot] = i as u32;
-                *slot += 1;
-            }
-        }
-        self.offsets.copy_within(0..rows, 1);
-        self.offsets[0] = 0;
+        // Each row's count (transposed + own), at its end offset.
+        self.offsets[1..]
+            .par_chunks_mut(block_rows)
+            .enumerate()
+            .for_each(|(b, counts)| {
+                let first = b * block_rows;
+                for span in reaching(first, first + counts.len()) {
+                    let entries =
+                        &source.indices[source.offsets[span.start]..source.offsets[span.end]];
+                    for &t in entries {
+                        if let Some(count) = counts.get_mut((t as usize).wrapping_sub(first)) {
+                            *count += 1;
+                        }
+                    }
+                }
+                for (k, count) in counts.iter_mut().enumerate() {
+                    *count += own_len(first + k);
+                }
+            });
+        prefix_sum(&mut self.offsets);
+        self.indices.resize(self.offsets[rows], 0);
+        let offsets = &self.offsets;
+        row_blocks(&mut self.indices, offsets, block_rows)
+            .into_par_iter()
+            .for_each(|(first, last, part)| {
+                let base = offsets[first];
+                // The next free slot of each of the block's rows, relative to the block.
+                let mut next: Vec<usize> = offsets[first..last].iter().map(|&o| o - base).collect();
+                for span in reaching(first, last) {
+                    for j in span {
+                        let row = &source.indices[source.offsets[j]..source.offsets[j + 1]];
+                        for &t in row {
+                            if let Some(slot) = next.get_mut((t as usize).wrapping_sub(first)) {
+                                part[*slot] = j as u32;
+                                *slot += 1;
+                            }
+                        }
+                    }
+                }
+                let Some(own) = own else { return };
+                let mut added = Vec::new();
+                for (k, &mid) in next.iter().enumerate() {
+                    let i = first + k;
+                    let (start, end) = (offsets[i] - base, offsets[i + 1] - base);
+                    let row = own.neighbors(i);
+                    part[mid..end].copy_from_slice(row);
+                    if mid > start && mid < end && part[mid - 1] > part[mid] {
+                        added.clear();
+                        added.extend_from_slice(&part[start..mid]);
+                        merge_ascending(&added, row, &mut part[start..end]);
+                    }
+                }
+            });
     }
+}
+
+/// Writes the ascending merge of the ascending `a` and `b` (`out.len()` entries in all) to `out`.
+fn merge_ascending(a: &[u32], b: &[u32], out: &mut [u32]) {
+    let (mut i, mut j) = (0, 0);
+    for slot in out.iter_mut() {
+        if j >= b.len() || (i < a.len() && a[i] < b[j]) {
+            *slot = a[i];
+            i += 1;
+        } else {
+            *slot = b[j];
+            j += 1;
+        }
+    }
+}
+
+/// Turns counts at each row's end offset (`offsets[0] == 0`) into CSR offsets.
+fn prefix_sum(offsets: &mut [usize]) {
+    for t in 1..offsets.len() {
+        offsets[t] += offsets[t - 1];
+    }
+}
+
+/// `indices` split at `offsets` into blocks of `block_rows` rows: `(first row, one past the
+/// last, the block's entries)`, for the blocks' parallel fills.
+fn row_blocks<'a>(
+    indices: &'a mut [u32],
+    offsets: &[usize],
+    block_rows: usize,
+) -> Vec<(usize, usize, &'a mut [u32])> {
+    let rows = offsets.len() - 1;
+    let mut parts = Vec::with_capacity(rows.div_ceil(block_rows));
+    let mut rest = indices;
+    for first in (0..rows).step_by(block_rows) {
+        let last = (first + block_rows).min(rows);
+        let (part, tail) = rest.split_at_mut(offsets[last] - offsets[first]);
+        parts.push((first, last, part));
+        rest = tail;
+    }
+    parts
 }
 
 /// Copies `chunks` (the first of which is chunk number `first`) into `dst`, splitting the work

@@ -10,6 +10,8 @@ use crate::points::distance2;
 use glam::Vec3;
 use rayon::prelude::*;
 
+mod refresh;
+
 /// Handle of a point set registered with [`NeighborSearch::add_set`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct SetId(pub(crate) usize);
@@ -50,6 +52,8 @@ pub struct NeighborSearch {
     direct: Vec<usize>,
     /// Scratch: where each chunk's pairs begin in a list being assembled.
     chunk_starts: Vec<usize>,
+    /// Scratch of a half self-search: the pairs found once.
+    half_scratch: NeighborList,
     /// Verlet skin (m): extra search distance of the reused candidate lists; 0 disables them.
     skin: f32,
     /// `candidates[query * n_sets + target]`: pairs closer than `radius + skin` at the last
@@ -65,6 +69,25 @@ pub struct NeighborSearch {
     recent_rescans: u8,
     /// Updates left that scan without the skin, after it rescanned at most recent updates.
     plain_updates_left: u32,
+    /// Per set, for a partial refresh: the particles that moved at least half the skin since
+    /// the last scan, ascending.
+    fast: Vec<Vec<u32>>,
+    /// Per set: each particle's position in `fast`, or `u32::MAX` for a slow one.
+    fast_slot: Vec<Vec<u32>>,
+    /// Scratch of a refresh: for each slow particle, the fast ones found near it (CSR).
+    extra_starts: Vec<usize>,
+    extras: Vec<u32>,
+}
+
+/// What an update with a valid skin does (chosen by `plan`, in `search/refresh.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Plan {
+    /// Every candidate list holds: filter them.
+    Filter,
+    /// Only a few particles moved too far: search them afresh, filter the rest.
+    Refresh,
+    /// Rebuild the candidates from a grid scan.
+    Rescan,
 }
 
 /// With a skin, when at least this many of the last eight updates rescanned the grid, the
@@ -87,6 +110,10 @@ pub struct SearchCounts {
     pub updates: u64,
     /// Updates that binned the points and scanned the grid; without a skin, every update.
     pub rebuilds: u64,
+    /// Updates with a skin that searched afresh only the few particles that had moved half
+    /// the skin or more, and filtered the other candidates (see
+    /// [`NeighborSearch::set_skin`]).
+    pub refreshes: u64,
 }
 
 impl NeighborSearch {
@@ -105,6 +132,7 @@ impl NeighborSearch {
             chunks: Vec::new(),
             direct: Vec::new(),
             chunk_starts: Vec::new(),
+            half_scratch: Default::default(),
             skin: 0.0,
             candidates: Vec::new(),
             reference: Vec::new(),
@@ -112,15 +140,23 @@ impl NeighborSearch {
             counts: SearchCounts::default(),
             recent_rescans: 0,
             plain_updates_left: 0,
+            fast: Vec::new(),
+            fast_slot: Vec::new(),
+            extra_starts: Vec::new(),
+            extras: Vec::new(),
         })
     }
 
     /// Sets the Verlet skin (m): with `skin > 0`, an update scans the grid for pairs closer
     /// than `radius + skin` only when the two largest moves of any particles since the last
     /// such scan add up to the skin, and otherwise filters those candidates by the current
-    /// distances. The lists are exactly those of a search without a skin (the same pairs in
-    /// the same order); only the cost changes: fewer grid scans, each with more candidates,
-    /// plus a filter pass per update. When the skin rescanned at most of the recent updates
+    /// distances. When they do add up to it but at most one particle in sixteen moved half
+    /// the skin or more, and only self-searches and searches of static sets have such
+    /// particles as targets, the update refreshes instead of scanning: those few are searched
+    /// afresh at the bare radius and everyone else's candidates are filtered
+    /// ([`SearchCounts::refreshes`]). The lists are exactly those of a search without a skin
+    /// (the same pairs in the same order); only the cost changes: fewer grid scans, each with
+    /// more candidates, plus a filter pass per update. When the skin rescanned at most of the recent updates
     /// (six of the last eight), the next 32 updates scan at the bare radius, and then the skin
     /// is tried again: the lists are the same either way. [`cell_order`](Self::cell_order)
     /// then reflects the binning of the last scan. `0` (the default) scans on every update.
@@ -181,6 +217,8 @@ impl NeighborSearch {
         self.lists = lists;
         self.candidates = (0..new * new).map(|_| NeighborList::default()).collect();
         self.reference.push(Vec::new());
+        self.fast.push(Vec::new());
+        self.fast_slot.push(Vec::new());
         self.sets.push(PointSet::default());
         self.updated = false;
         self.candidates_valid = false;
@@ -280,31 +318,40 @@ impl NeighborSearch {
         } else {
             // A non-finite position counts as an infinite move, so the scan, which checks
             // every position, reports it.
-            let rescan = !self.candidates_valid || self.moved_beyond_skin(positions);
+            let plan = if self.candidates_valid {
+                self.plan(positions)
+            } else {
+                Plan::Rescan
+            };
+            let rescan = plan == Plan::Rescan;
             self.recent_rescans = (self.recent_rescans << 1) | u8::from(rescan);
             if self.recent_rescans.count_ones() >= SKIN_RESCANS_OF_EIGHT {
                 self.recent_rescans = 0;
                 self.plain_updates_left = PLAIN_UPDATES;
             }
-            if rescan {
-                self.candidates_valid = false;
-                self.scan_grid(positions, self.scan_radius(), true)?;
-                // The scan wrote the direct pairs' exact lists too. Transposed pairs get
-                // transposed candidates, filtered in parallel below (the distance test is
-                // symmetric, so the lists are the same).
-                self.fill_transposes(positions, true);
-                for (reference, p) in self.reference.iter_mut().zip(positions) {
-                    reference.clear();
-                    reference.extend_from_slice(p);
+            if plan == Plan::Refresh {
+                self.refresh(positions)?;
+            } else {
+                if rescan {
+                    self.candidates_valid = false;
+                    self.scan_grid(positions, self.scan_radius(), true)?;
+                    // The scan wrote the direct pairs' exact lists too. Transposed pairs get
+                    // transposed candidates, filtered in parallel below (the distance test is
+                    // symmetric, so the lists are the same).
+                    self.fill_transposes(positions, true);
+                    for (reference, p) in self.reference.iter_mut().zip(positions) {
+                        reference.clear();
+                        reference.extend_from_slice(p);
+                    }
+                    self.candidates_valid = true;
                 }
-                self.candidates_valid = true;
-            }
-            for q in 0..n_sets {
-                for t in 0..n_sets {
-                    // After a rescan only the transposed pairs still need it.
-                    let exact = rescan && !self.transposed(q, t);
-                    if self.searches[q * n_sets + t] && !exact {
-                        self.filter_candidates(q, t, positions[q], positions[t]);
+                for q in 0..n_sets {
+                    for t in 0..n_sets {
+                        // After a rescan only the transposed pairs still need it.
+                        let exact = rescan && !self.transposed(q, t);
+                        if self.searches[q * n_sets + t] && !exact {
+                            self.filter_candidates(q, t, positions[q], positions[t]);
+                        }
                     }
                 }
             }
@@ -343,17 +390,7 @@ impl NeighborSearch {
         into_candidates: bool,
     ) -> Result<(), SearchError> {
         let n_sets = self.sets.len();
-        let geometry = GridGeometry::enclosing(positions, radius)?;
-        let same_cells = geometry.same_cells(&self.geometry);
-        self.geometry = geometry;
-        for (set, p) in self.sets.iter_mut().zip(positions) {
-            // A static set (walls) in unchanged cells keeps its bins.
-            if !(same_cells && set.binned && set.table.holds(p)) {
-                set.table.rebuild(&self.geometry, p);
-                set.binned = true;
-            }
-            set.len = p.len();
-        }
+        self.bin_sets(positions, radius)?;
         let mut direct = std::mem::take(&mut self.direct);
         for q in 0..positions.len() {
             direct.clear();
@@ -369,32 +406,27 @@ impl NeighborSearch {
         Ok(())
     }
 
-    /// True when a set changed size, or when the two largest moves of any particles since the
-    /// last rebuild (over all sets) add up to the skin, less 10⁻⁴ of `radius + skin` so that
-    /// the `f32` rounding of the distance tests can never lose a pair. Otherwise no pair can
-    /// have closed in by more than that sum, so every pair now closer than the radius was
-    /// closer than `radius + skin` at the last rebuild.
-    fn moved_beyond_skin(&self, positions: &[&[Vec3]]) -> bool {
-        let budget = self.skin - 1e-4 * (self.radius + self.skin);
-        let mut top = Top2::default();
-        for (p, reference) in positions.iter().zip(&self.reference) {
-            if p.len() != reference.len() {
-                return true;
+    /// Bins every set in a grid for `radius` around all the positions (failing on
+    /// non-finite positions or too large an extent).
+    fn bin_sets(&mut self, positions: &[&[Vec3]], radius: f32) -> Result<(), SearchError> {
+        let geometry = GridGeometry::enclosing(positions, radius)?;
+        let same_cells = geometry.same_cells(&self.geometry);
+        self.geometry = geometry;
+        for (set, p) in self.sets.iter_mut().zip(positions) {
+            // A static set (walls) in unchanged cells keeps its bins.
+            if !(same_cells && set.binned && set.table.holds(p)) {
+                set.table.rebuild(&self.geometry, p);
+                set.binned = true;
             }
-            let set_top = p
-                .par_iter()
-                .zip(reference.par_iter())
-                .fold(Top2::default, |top, (&a, &b)| top.with(distance2(a, b)))
-                .reduce(Top2::default, Top2::merge);
-            top = top.merge(set_top);
+            set.len = p.len();
         }
-        top.first.sqrt() + top.second.sqrt() >= budget
+        Ok(())
     }
 
-    /// `lists[q → t]` = the candidates of `q → t` closer than the radius now, in their order.
-    fn filter_candidates(&mut self, q: usize, t: usize, query: &[Vec3], target: &[Vec3]) {
-        let n_sets = self.sets.len();
-        let n_chunks = query.len().div_ceil(CHUNK);
+    /// Makes room for the chunks of `n` query particles, each with at least one buffer;
+    /// returns their number.
+    fn one_buffer_chunks(&mut self, n: usize) -> usize {
+        let n_chunks = n.div_ceil(CHUNK);
         if self.chunks.len() < n_chunks {
             self.chunks.resize_with(n_chunks, ChunkSet::default);
         }
@@ -403,6 +435,13 @@ impl NeighborSearch {
                 chunk.buffers.push(ChunkBuffer::default());
             }
         }
+        n_chunks
+    }
+
+    /// `lists[q → t]` = the candidates of `q → t` closer than the radius now, in their order.
+    fn filter_candidates(&mut self, q: usize, t: usize, query: &[Vec3], target: &[Vec3]) {
+        let n_sets = self.sets.len();
+        let n_chunks = self.one_buffer_chunks(query.len());
         let radius2 = self.radius * self.radius;
         let candidates = &self.candidates[q * n_sets + t];
         self.chunks[..n_chunks]
@@ -430,13 +469,14 @@ impl NeighborSearch {
                 }
                 buffer.used = write;
             });
+        self.assemble_list(q, t, n_chunks, query.len());
+    }
+
+    /// `lists[q → t]` from the first buffer of the first `n_chunks` chunks (`n` rows).
+    fn assemble_list(&mut self, q: usize, t: usize, n_chunks: usize, n: usize) {
+        let n_sets = self.sets.len();
         let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
-        list.assemble(
-            &self.chunks[..n_chunks],
-            0,
-            query.len(),
-            &mut self.chunk_starts,
-        );
+        list.assemble(&self.chunks[..n_chunks], 0, n, &mut self.chunk_starts);
         self.lists[q * n_sets + t] = list;
     }
 
@@ -476,6 +516,11 @@ impl NeighborSearch {
         let geometry = &self.geometry;
         let sets = &self.sets;
         let radius2 = self.radius * self.radius;
+        // A plain self-search of a dense table finds each pair once, from the particle that
+        // sorts first, and completes the lists by symmetry below: half the candidates. A scan
+        // into candidates does not: completing both of its lists cost more than the half it
+        // saved (the search of a 30³ block on 2 threads, 8.4–8.7 against 8.0–8.2 ms).
+        let half_self = !into_candidates && sets[q].table.is_dense();
         self.chunks[..n_chunks]
             .par_iter_mut()
             .zip(query.par_chunks(CHUNK))
@@ -497,15 +542,26 @@ impl NeighborSearch {
                         let skip = if same_set { i } else { u32::MAX };
                         let start = buffer.used;
                         let mut end = start;
-                        sets[t].table.gather(
-                            geometry,
-                            p,
-                            &point,
-                            skip,
-                            &mut scratch[slot.min(MAX_DIRECT_TARGETS - 1)],
-                            &mut buffer.indices,
-                            &mut end,
-                        );
+                        if same_set && half_self {
+                            sets[t].table.gather_forward(
+                                geometry,
+                                p,
+                                i,
+                                &point,
+                                &mut buffer.indices,
+                                &mut end,
+                            );
+                        } else {
+                            sets[t].table.gather(
+                                geometry,
+                                p,
+                                &point,
+                                skip,
+                                &mut scratch[slot.min(MAX_DIRECT_TARGETS - 1)],
+                                &mut buffer.indices,
+                                &mut end,
+                            );
+                        }
                         let found = &mut buffer.indices[start..end];
                         if !found.is_sorted() {
                             found.sort_unstable();
@@ -538,13 +594,23 @@ impl NeighborSearch {
         let n_sets = self.sets.len();
         let chunks = &self.chunks[..n_chunks];
         let starts = &mut self.chunk_starts;
-        for (slot, &t) in targets.iter().enumerate() {
-            if into_candidates {
-                self.candidates[q * n_sets + t].assemble(chunks, slot, query.len(), starts);
-                let exact = targets.len() + slot;
-                self.lists[q * n_sets + t].assemble(chunks, exact, query.len(), starts);
+        let forward = &mut self.half_scratch;
+        let mut assemble = |list: &mut NeighborList, slot: usize, half: bool| {
+            if half {
+                forward.assemble(chunks, slot, query.len(), starts);
+                list.symmetrize_from(forward);
             } else {
-                self.lists[q * n_sets + t].assemble(chunks, slot, query.len(), starts);
+                list.assemble(chunks, slot, query.len(), starts);
+            }
+        };
+        for (slot, &t) in targets.iter().enumerate() {
+            let half = half_self && t == q;
+            if into_candidates {
+                assemble(&mut self.candidates[q * n_sets + t], slot, half);
+                let exact = targets.len() + slot;
+                assemble(&mut self.lists[q * n_sets + t], exact, half);
+            } else {
+                assemble(&mut self.lists[q * n_sets + t], slot, half);
             }
         }
     }
@@ -567,7 +633,7 @@ impl NeighborSearch {
     /// The permutation that puts `set` into the grid's cell order as of the last update
     /// (x fastest, then y, then z; hashed buckets for sparse clouds). Apply it to every SoA array
     /// of the set, then call [`update`](Self::update) again. With a skin, this is the binning of
-    /// the last grid scan, which depends on when the scans happened; [`cell_order_of`] depends
+    /// the last grid scan or refresh, which depends on when they happened; [`cell_order_of`] depends
     /// on the positions alone.
     pub fn cell_order(&self, set: SetId) -> Result<Permutation, SearchError> {
         self.check_set(set)?;

@@ -188,13 +188,19 @@ proptest! {
         step(&sets, &mut with_skin, &mut without)?;
         for (k, &(ax, ay, az)) in moves.iter().enumerate() {
             // Mostly moves within a quarter of the skin, which keep the candidates; every
-            // third move reaches up to three skins.
+            // third move reaches up to three skins; and in between, one fluid particle in
+            // eleven goes up to three skins while the rest stay within a quarter (a partial
+            // refresh, where so few move far).
             // Each particle moves its own pseudo-random way, so that some pairs close in
             // head-on, the case the rebuild threshold exists for.
-            let scale = if k % 3 == 2 { 3.0 * skin } else { 0.3 * skin };
             let (moving, _) = sets.split_at_mut(2);
             let (f, b) = moving.split_at_mut(1);
             for (i, p) in f[0].iter_mut().chain(b[0].iter_mut()).enumerate() {
+                let scale = match k % 3 {
+                    2 => 3.0 * skin,
+                    1 if i % 11 == 0 && i < fluid.len() => 3.0 * skin,
+                    _ => 0.3 * skin,
+                };
                 let mut state = (seed ^ ((i as u64) << 20) ^ ((k as u64) << 40))
                     .wrapping_mul(0x9E37_79B9_7F4A_7C15);
                 let mut unit = || {
@@ -216,7 +222,7 @@ proptest! {
         step(&sets, &mut with_skin, &mut without)?;
         let counts = with_skin.counts();
         prop_assert_eq!(counts.updates, moves.len() as u64 + 3);
-        prop_assert!(counts.rebuilds >= 1 && counts.rebuilds <= counts.updates);
+        prop_assert!(counts.rebuilds >= 1 && counts.rebuilds + counts.refreshes <= counts.updates);
     }
 
     /// Two particles that start just beyond the radius and close in head-on, in uneven steps:
@@ -447,11 +453,70 @@ fn small_moves_reuse_the_skin_candidates_and_large_ones_rebuild() {
     points[17].y += 0.0035;
     search.update(&[&points]).unwrap();
     check(&search, &points, 1);
-    // 12.4 mm: 20.4 mm, a rebuild.
+    assert_eq!(search.counts().refreshes, 0);
+    // 12.4 mm: 20.4 mm, over; but only that one particle moved half the skin (10 mm) or
+    // more, so it alone is searched afresh: a refresh, not a rebuild.
     points[17].y += 0.006;
     search.update(&[&points]).unwrap();
+    check(&search, &points, 1);
+    assert_eq!(search.counts().refreshes, 1);
+    // Everything 8 mm more, across: 11.3 mm each, all of them past half the skin, a rebuild.
+    for p in &mut points {
+        p.z += 0.008;
+    }
+    search.update(&[&points]).unwrap();
     check(&search, &points, 2);
-    assert_eq!(search.counts().updates, 7);
+    assert_eq!(search.counts().refreshes, 1);
+    assert_eq!(search.counts().updates, 8);
+}
+
+/// A refresh gives the lists of a search without a skin while a few particles fly far and
+/// fast across a still lattice, near a static wall set, through many updates; it leaves
+/// the grid unscanned until the fast ones are more than one in sixteen.
+#[test]
+fn a_few_fast_particles_refresh_the_lists_without_a_rescan() {
+    let radius = 0.1;
+    let (mut search, a, mut points) = skin_lattice(10, radius, 0.02);
+    let w = search.add_set();
+    search.enable_search(a, &[a, w]).unwrap();
+    search.enable_search(w, &[a]).unwrap();
+    let wall: Vec<Vec3> = (0..100)
+        .map(|k| Vec3::new((k % 10) as f32, -1.0, (k / 10) as f32) * 0.05)
+        .collect();
+    let check = |search: &NeighborSearch, points: &[Vec3]| {
+        let fluid = brute_force(points, points, radius, true, None).unwrap();
+        assert_eq!(search.neighbors(a, a).unwrap(), &fluid);
+        let to_wall = brute_force(points, &wall, radius, false, None).unwrap();
+        assert_eq!(search.neighbors(a, w).unwrap(), &to_wall);
+        let from_wall = brute_force(&wall, points, radius, false, None).unwrap();
+        assert_eq!(search.neighbors(w, a).unwrap(), &from_wall);
+    };
+    search.update(&[&points, &wall]).unwrap();
+    check(&search, &points);
+    // Fifty particles (one in twenty) cross the lattice 7 mm a step, down to the wall and
+    // through each other's neighbourhoods.
+    for step in 0..30 {
+        for k in 0..50 {
+            let i = k * 20 + 3;
+            let dir = if k % 2 == 0 {
+                Vec3::NEG_Y
+            } else {
+                Vec3::new(0.6, -0.8, 0.0)
+            };
+            points[i] += 0.007 * dir;
+        }
+        search.update(&[&points, &wall]).unwrap();
+        check(&search, &points);
+        assert_eq!(search.counts().rebuilds, 1, "step {step}");
+    }
+    assert_eq!(search.counts().refreshes, 29);
+    // Seventy more fast ones: 120 of 1,000, over one in sixteen, so the grid is scanned.
+    for k in 0..70 {
+        points[k * 14 + 5].x += 0.012;
+    }
+    search.update(&[&points, &wall]).unwrap();
+    check(&search, &points);
+    assert_eq!(search.counts().rebuilds, 2);
 }
 
 #[test]
@@ -521,13 +586,15 @@ fn a_skin_that_rescans_at_most_updates_gives_way_to_bare_scans_then_returns() {
         assert_eq!(search.neighbors(a, a).unwrap(), &expected);
         search.counts().rebuilds
     };
-    // Every update moves one particle 15 mm, past the 20 mm skin with the next-largest move:
-    // the first six updates rescan, then 32 bare scans follow (one scan each, as without a
-    // skin), then the skin is back: small moves reuse its candidates.
+    // Every update moves every particle 15 mm, past the 20 mm skin with the next-largest
+    // move, and past half of it, too many for a refresh: the first six updates rescan, then
+    // 32 bare scans follow (one scan each, as without a skin), then the skin is back: small
+    // moves reuse its candidates.
     let mut rebuilds = 0;
     for step in 0..6 {
-        points[step * 7].z += 0.015;
-        points[step * 7 + 1].z -= 0.015;
+        for (k, p) in points.iter_mut().enumerate() {
+            p.z += if (k + step) % 2 == 0 { 0.015 } else { -0.015 };
+        }
         rebuilds = update(&points);
         assert_eq!(rebuilds, step as u64 + 1);
     }

@@ -1,0 +1,310 @@
+//! The Verlet skin's partial refresh. Between grid scans, when the moves since the last scan
+//! are too large for every candidate list to hold, but only a few particles made them, those
+//! few are searched afresh and everyone else's candidates are filtered: the lists are still
+//! exactly those of a search without a skin.
+//!
+//! Why it is exact: call a particle slow when it moved less than half the skin's budget since
+//! the last scan. Two slow particles closed in by less than the budget, so a slow pair closer
+//! than the radius now was closer than `radius + skin` then: it is among the candidates. Every
+//! pair with a fast particle is found by that particle's fresh search at the bare radius. So a
+//! slow particle's list is its candidates closer than the radius now (the distance test is
+//! exact for any candidate, slow or fast), united with the fast particles whose fresh lists
+//! hold it; a fast particle's list is its fresh search.
+
+use super::{keep_within, remove_sorted, NeighborSearch, Plan, Top2};
+use crate::chunks::CHUNK;
+use crate::error::SearchError;
+use crate::grid::{QueryPoint, QueryScratch};
+use crate::list::NeighborList;
+use crate::points::distance2;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// A refresh is tried only while the fast particles are at most one in this many of all the
+/// particles: their fresh searches cost a few times a filter each.
+const FAST_FRACTION: usize = 16;
+
+/// Marks a slow particle in `fast_slot`.
+const SLOW: u32 = u32::MAX;
+
+impl NeighborSearch {
+    /// Chooses the update: filter when the two largest moves since the last scan add up to
+    /// less than the budget (the skin less a rounding margin); else refresh when few particles
+    /// moved half the budget or more, and each moving set with such particles searches no
+    /// other moving set directly; else rescan. Fills `fast` and `fast_slot` for a refresh.
+    pub(super) fn plan(&mut self, positions: &[&[Vec3]]) -> Plan {
+        let budget = self.skin - 1e-4 * (self.radius + self.skin);
+        let mut top = Top2::default();
+        for (p, reference) in positions.iter().zip(&self.reference) {
+            if p.len() != reference.len() {
+                return Plan::Rescan;
+            }
+            let set_top = p
+                .par_iter()
+                .zip(reference.par_iter())
+                .fold(Top2::default, |top, (&a, &b)| top.with(distance2(a, b)))
+                .reduce(Top2::default, Top2::merge);
+            top = top.merge(set_top);
+        }
+        if top.first.sqrt() + top.second.sqrt() < budget {
+            return Plan::Filter;
+        }
+        let half = 0.5 * budget;
+        let total: usize = positions.iter().map(|p| p.len()).sum();
+        let mut fast_total = 0;
+        for (s, (p, reference)) in positions.iter().zip(&self.reference).enumerate() {
+            // A NaN move is not slow: the particle is fast (and its position checked below).
+            let fast: Vec<u32> = (0..p.len() as u32)
+                .into_par_iter()
+                .filter(|&i| {
+                    let moved = distance2(p[i as usize], reference[i as usize]).sqrt();
+                    moved.is_nan() || moved >= half
+                })
+                .collect();
+            fast_total += fast.len();
+            if fast_total * FAST_FRACTION > total
+                || fast.iter().any(|&i| !p[i as usize].is_finite())
+            {
+                // The scan checks every position and reports a non-finite one.
+                return Plan::Rescan;
+            }
+            self.fast[s] = fast;
+        }
+        let n_sets = self.sets.len();
+        for q in 0..n_sets {
+            for t in 0..n_sets {
+                let direct = self.searches[q * n_sets + t] && !self.transposed(q, t);
+                if direct && q != t && !self.fast[t].is_empty() {
+                    return Plan::Rescan;
+                }
+            }
+        }
+        for (s, p) in positions.iter().enumerate() {
+            let slot = &mut self.fast_slot[s];
+            slot.clear();
+            slot.resize(p.len(), SLOW);
+            for (k, &i) in self.fast[s].iter().enumerate() {
+                slot[i as usize] = k as u32;
+            }
+        }
+        Plan::Refresh
+    }
+
+    /// The refresh planned by [`plan`](Self::plan): bins every set at the bare radius,
+    /// searches the fast particles afresh and filters everyone else's candidates.
+    pub(super) fn refresh(&mut self, positions: &[&[Vec3]]) -> Result<(), SearchError> {
+        self.bin_sets(positions, self.radius)?;
+        let n_sets = self.sets.len();
+        let mut direct = std::mem::take(&mut self.direct);
+        for q in 0..n_sets {
+            direct.clear();
+            direct.extend(
+                (0..n_sets).filter(|&t| self.searches[q * n_sets + t] && !self.transposed(q, t)),
+            );
+            if direct.is_empty() {
+                continue;
+            }
+            if self.fast[q].is_empty() {
+                // No fast query particles and (by the plan) no fast targets but its own,
+                // which are then none: the candidates alone.
+                for &t in &direct {
+                    self.filter_candidates(q, t, positions[q], positions[t]);
+                }
+                continue;
+            }
+            let fresh = self.search_fast(q, &direct, positions);
+            for (&t, fresh) in direct.iter().zip(&fresh) {
+                self.merge_refreshed(q, t, fresh, positions);
+            }
+        }
+        self.direct = direct;
+        for (q, query) in positions.iter().enumerate() {
+            for t in 0..n_sets {
+                if self.searches[q * n_sets + t] && self.transposed(q, t) {
+                    let mut list = std::mem::take(&mut self.lists[q * n_sets + t]);
+                    list.transpose_from(&self.lists[t * n_sets + q], query.len());
+                    self.lists[q * n_sets + t] = list;
+                }
+            }
+        }
+        self.counts.refreshes += 1;
+        Ok(())
+    }
+
+    /// The fast particles of set `q` searched afresh in each of `targets` at the bare radius,
+    /// as a scan without the skin would (sorted, the set's pair filter applied): one list per
+    /// target, a row per fast particle in `fast[q]`'s order.
+    fn search_fast(&self, q: usize, targets: &[usize], positions: &[&[Vec3]]) -> Vec<NeighborList> {
+        let fast = &self.fast[q];
+        let geometry = &self.geometry;
+        let sets = &self.sets;
+        let query = positions[q];
+        let parts: Vec<Vec<(Vec<usize>, Vec<u32>)>> = fast
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                let mut out: Vec<(Vec<usize>, Vec<u32>)> =
+                    targets.iter().map(|_| (Vec::new(), Vec::new())).collect();
+                let mut point = QueryPoint::default();
+                let mut scratch = QueryScratch::default();
+                for &i in chunk {
+                    let p = query[i as usize];
+                    geometry.query_point(p, &mut point);
+                    for (&t, (counts, indices)) in targets.iter().zip(&mut out) {
+                        let same_set = q == t;
+                        let skip = if same_set { i } else { u32::MAX };
+                        let start = indices.len();
+                        let mut end = start;
+                        sets[t].table.gather(
+                            geometry,
+                            p,
+                            &point,
+                            skip,
+                            &mut scratch,
+                            indices,
+                            &mut end,
+                        );
+                        let found = &mut indices[start..end];
+                        if !found.is_sorted() {
+                            found.sort_unstable();
+                        }
+                        if same_set {
+                            if let Some(filter) = &sets[q].filter {
+                                end = remove_sorted(indices, start, end, filter.excluded(i));
+                            }
+                        }
+                        indices.truncate(end);
+                        counts.push(end - start);
+                    }
+                }
+                out
+            })
+            .collect();
+        (0..targets.len())
+            .map(|slot| {
+                let mut offsets = Vec::with_capacity(fast.len() + 1);
+                offsets.push(0);
+                let mut indices = Vec::new();
+                for part in &parts {
+                    let (counts, found) = &part[slot];
+                    for &c in counts {
+                        offsets.push(offsets.last().copied().unwrap_or(0) + c);
+                    }
+                    indices.extend_from_slice(found);
+                }
+                NeighborList::from_parts(offsets, indices)
+            })
+            .collect()
+    }
+
+    /// `lists[q → t]` from the candidates and the fast particles' fresh lists `fresh` (see
+    /// the module documentation). By the plan, `t` has fast particles only if `t == q`.
+    fn merge_refreshed(&mut self, q: usize, t: usize, fresh: &NeighborList, positions: &[&[Vec3]]) {
+        let n_sets = self.sets.len();
+        let (query, target) = (positions[q], positions[t]);
+        let same_set = q == t;
+        let n_chunks = self.one_buffer_chunks(query.len());
+        let fast = &self.fast[q];
+        let fast_slot = &self.fast_slot[q];
+        // The fast particles u whose fresh lists hold slow particle i, for each i of a
+        // self-search: `extras[extra_starts[i]..extra_starts[i + 1]]`, ascending (a counting
+        // sort over i, with u read in ascending order).
+        let (extra_starts, extras) = (&mut self.extra_starts, &mut self.extras);
+        extra_starts.clear();
+        extras.clear();
+        if same_set {
+            extra_starts.resize(query.len() + 1, 0);
+            for &i in fresh.indices() {
+                if fast_slot[i as usize] == SLOW {
+                    extra_starts[i as usize + 1] += 1;
+                }
+            }
+            for i in 0..query.len() {
+                extra_starts[i + 1] += extra_starts[i];
+            }
+            extras.resize(extra_starts[query.len()], 0);
+            for (k, &u) in fast.iter().enumerate() {
+                for &i in fresh.neighbors(k) {
+                    if fast_slot[i as usize] == SLOW {
+                        let slot = &mut extra_starts[i as usize];
+                        extras[*slot] = u;
+                        *slot += 1;
+                    }
+                }
+            }
+            // Each start was advanced to its row's end: shift back.
+            extra_starts.copy_within(0..query.len(), 1);
+            extra_starts[0] = 0;
+        }
+        let (extra_starts, extras) = (&self.extra_starts, &self.extras);
+        let radius2 = self.radius * self.radius;
+        let candidates = &self.candidates[q * n_sets + t];
+        self.chunks[..n_chunks]
+            .par_iter_mut()
+            .zip(query.par_chunks(CHUNK))
+            .enumerate()
+            .for_each(|(c, (chunk, points))| {
+                let buffer = &mut chunk.buffers[0];
+                buffer.counts.clear();
+                let first = c * CHUNK;
+                let rows = first..first + points.len();
+                let added = |i: usize| -> &[u32] {
+                    match extra_starts.get(i..i + 2) {
+                        Some(&[a, b]) => &extras[a..b],
+                        _ => &[],
+                    }
+                };
+                // Room for every row at its longest: a fresh list, or all the candidates and
+                // all the fast ones near it. One local slice, as in `filter_candidates`, so
+                // the filter loop keeps its pointers in registers.
+                let room: usize = rows
+                    .clone()
+                    .map(|i| match fast_slot[i] {
+                        SLOW => candidates.neighbors(i).len() + added(i).len(),
+                        k => fresh.neighbors(k as usize).len(),
+                    })
+                    .sum();
+                if buffer.indices.len() < room {
+                    buffer.indices.resize(room, 0);
+                }
+                let out = &mut buffer.indices[..room];
+                let mut write = 0;
+                let mut merged = Vec::new();
+                for (i, &p) in rows.zip(points) {
+                    let start = write;
+                    if fast_slot[i] != SLOW {
+                        let row = fresh.neighbors(fast_slot[i] as usize);
+                        out[write..write + row.len()].copy_from_slice(row);
+                        write += row.len();
+                    } else {
+                        let added = added(i);
+                        write =
+                            keep_within(p, candidates.neighbors(i), target, radius2, out, write);
+                        // The fast ones near `i` that its candidates did not already give.
+                        let kept = &out[start..write];
+                        if added.iter().any(|u| kept.binary_search(u).is_err()) {
+                            merged.clear();
+                            merge_union(kept, added, &mut merged);
+                            out[start..start + merged.len()].copy_from_slice(&merged);
+                            write = start + merged.len();
+                        }
+                    }
+                    buffer.counts.push((write - start) as u32);
+                }
+                buffer.used = write;
+            });
+        self.assemble_list(q, t, n_chunks, query.len());
+    }
+}
+
+/// The ascending union of the ascending `a` and `b`, appended to `out` (each value once).
+fn merge_union(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
+    let mut a = a.iter().copied().peekable();
+    for &y in b {
+        while let Some(x) = a.next_if(|&x| x < y) {
+            out.push(x);
+        }
+        a.next_if_eq(&y);
+        out.push(y);
+    }
+    out.extend(a);
+}
