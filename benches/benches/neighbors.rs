@@ -1,6 +1,7 @@
 //! Neighbour-list build + query on jittered lattices (spacing h/2, ~33 neighbours each), stored
 //! in cell order as a simulation keeps them, with and without the spring-aware pair filter;
-//! every update rebins (the points move by an ulp between updates).
+//! every update rebins (the points move by an ulp between updates). With the Verlet skin: the
+//! filter of its candidates, and the partial refresh of a few fast particles.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
@@ -64,6 +65,34 @@ fn neighbors(c: &mut Criterion) {
             group.bench_with_input(BenchmarkId::new("skin-filter", n), &sets, |b, sets| {
                 b.iter(|| search.update(&[&sets[next()]]).unwrap())
             });
+        }
+        {
+            // With the skin and one particle in twenty moved 0.15 and 0.16 radius from the
+            // last scan (past half the skin), the rest still: every update refreshes those
+            // few and filters everyone else's candidates, without rescanning.
+            let mut search = NeighborSearch::new(RADIUS).unwrap();
+            let s = search.add_set();
+            search.enable_search(s, &[s]).unwrap();
+            search.set_skin(0.2 * RADIUS).unwrap();
+            search.update(&[&points]).unwrap();
+            let moved = |by: f32| {
+                let mut moved = points.clone();
+                for p in moved.iter_mut().step_by(20) {
+                    p.x += by * RADIUS;
+                }
+                moved
+            };
+            let refreshed = [moved(0.15), moved(0.16)];
+            group.bench_with_input(
+                BenchmarkId::new("skin-refresh", n),
+                &refreshed,
+                |b, sets| b.iter(|| search.update(&[&sets[next()]]).unwrap()),
+            );
+            assert_eq!(
+                search.counts().rebuilds,
+                1,
+                "the refresh bench never rescans"
+            );
         }
         for filtered in [false, true] {
             let mut search = NeighborSearch::new(RADIUS).unwrap();

@@ -617,3 +617,78 @@ fn a_skin_that_rescans_at_most_updates_gives_way_to_bare_scans_then_returns() {
         assert_eq!(update(&points), rebuilds + 1);
     }
 }
+
+/// A refresh over three sets as the coupled solver has them (fluid, a body with its springs
+/// filtered out, static walls; fluid and body search all three, walls search the fluid):
+/// every list equals a search without a skin while a few fluid particles fly through the
+/// body and the rest drift. A fast body particle, a target of the fluid's direct search,
+/// makes the next update a rescan instead.
+#[test]
+fn refreshes_across_fluid_body_and_walls_equal_a_search_without_a_skin() {
+    let radius = 0.1;
+    let lattice = |side: usize, origin: Vec3| -> Vec<Vec3> {
+        (0..side * side * side)
+            .map(|i| {
+                let (x, y, z) = (i % side, (i / side) % side, i / (side * side));
+                origin + Vec3::new(x as f32, y as f32, z as f32) * 0.05
+            })
+            .collect()
+    };
+    let mut fluid = lattice(9, Vec3::ZERO);
+    let mut body = lattice(4, Vec3::new(0.13, 0.46, 0.13));
+    let wall: Vec<Vec3> = (0..144)
+        .map(|k| Vec3::new((k % 12) as f32, -1.0, (k / 12) as f32) * 0.05)
+        .collect();
+    let make = |skin: f32| {
+        let mut search = NeighborSearch::new(radius).unwrap();
+        search.set_skin(skin).unwrap();
+        let ids = [search.add_set(), search.add_set(), search.add_set()];
+        search.enable_search(ids[0], &ids).unwrap();
+        search.enable_search(ids[1], &ids).unwrap();
+        search.enable_search(ids[2], &ids[..1]).unwrap();
+        search
+            .set_pair_filter(ids[1], random_filter(body.len(), 7))
+            .unwrap();
+        (search, ids)
+    };
+    let (mut with_skin, ids) = make(0.02);
+    let (mut without, _) = make(0.0);
+    let mut step = |fluid: &[Vec3], body: &[Vec3]| {
+        with_skin.update(&[fluid, body, &wall]).unwrap();
+        without.update(&[fluid, body, &wall]).unwrap();
+        for q in 0..3 {
+            for t in 0..3 {
+                if let Ok(expected) = without.neighbors(ids[q], ids[t]) {
+                    assert_eq!(
+                        with_skin.neighbors(ids[q], ids[t]).unwrap(),
+                        expected,
+                        "({q}, {t})"
+                    );
+                }
+            }
+        }
+        with_skin.counts()
+    };
+    let mut counts = step(&fluid, &body);
+    // Twenty of the 729 fluid particles rise 8 mm a step, through the body; everything else,
+    // body included, drifts 0.5 mm a step.
+    for _ in 0..12 {
+        for (i, p) in fluid.iter_mut().enumerate() {
+            p.x += 0.0005;
+            if i % 37 == 5 {
+                p.y += 0.008;
+            }
+        }
+        for p in &mut body {
+            p.z += 0.0005;
+        }
+        counts = step(&fluid, &body);
+    }
+    assert_eq!(counts.rebuilds, 1);
+    assert!(counts.refreshes >= 10, "{counts:?}");
+    // One body particle jumps: the fluid searches the body directly, so a rescan.
+    body[3].y += 0.015;
+    let after = step(&fluid, &body);
+    assert_eq!(after.rebuilds, 2);
+    assert_eq!(after.refreshes, counts.refreshes);
+}
