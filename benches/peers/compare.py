@@ -210,12 +210,14 @@ def main() -> None:
     print("|---|---:|---:|---:|---:|")
     span = lambda values: f"{min(values):.2f}–{max(values):.2f}"
     for label, scene, method, ours, theirs, summary in rows:
+        error = summary.get("mean_density_error")
+        error = "not reported" if error is None else f"{100 * error:.3f} %"
         ratio = statistics.median(t[0] for t in theirs) / statistics.median(o[0] for o in ours)
         inner = statistics.median(t[1] for t in theirs) / statistics.median(o[1] for o in ours)
         print(
             f"| `{scene}` vs {method.upper()} | {span([o[0] for o in ours])} ({span([o[1] for o in ours])}) | "
             f"{span([t[0] for t in theirs])} ({span([t[1] for t in theirs])}) | {ratio:.2f}× ({inner:.2f}×) | "
-            f"{summary.get('mean_density_error')} |"
+            f"{error} |"
         )
 
 

@@ -28,6 +28,9 @@ pub struct PhaseTimes {
     /// Steps whose neighbour search scanned the grid (all of them without a search skin;
     /// with one, the others only filtered the skin's candidates).
     pub search_rebuilds: u64,
+    /// Steps whose neighbour search, with a skin, searched only the few particles that moved
+    /// far since the last scan and kept everyone else's candidates (no grid scan).
+    pub search_refreshes: u64,
 }
 
 impl PhaseTimes {

@@ -189,7 +189,7 @@ impl NeighborSearch {
         self.skin
     }
 
-    /// Updates and grid rebuilds done so far.
+    /// Updates, grid rebuilds and partial refreshes done so far.
     pub fn counts(&self) -> SearchCounts {
         self.counts
     }

@@ -88,6 +88,10 @@ pub(crate) fn phase_ms_per_step(times: &springsph_fluid::PhaseTimes) -> BTreeMap
         "search_rebuilds_per_step".into(),
         times.search_rebuilds as f64 / steps,
     );
+    out.insert(
+        "search_refreshes_per_step".into(),
+        times.search_refreshes as f64 / steps,
+    );
     if times.pressure_iterations > 0 {
         out.insert(
             "pressure_iterations_per_step".into(),

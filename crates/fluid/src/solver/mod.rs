@@ -377,7 +377,7 @@ impl FluidSolver {
             )?;
             self.state.permute(&perm)?;
         }
-        let rebuilds_before = self.search.counts().rebuilds;
+        let counts_before = self.search.counts();
         match self.partners.as_ref().map(|p| p.set) {
             Some(_) => self.search.update(&[
                 &self.state.positions,
@@ -391,7 +391,9 @@ impl FluidSolver {
         if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
             partner.set_masses(input, self.params.rest_density);
         }
-        self.phase_times.search_rebuilds += self.search.counts().rebuilds - rebuilds_before;
+        let counts = self.search.counts();
+        self.phase_times.search_rebuilds += counts.rebuilds - counts_before.rebuilds;
+        self.phase_times.search_refreshes += counts.refreshes - counts_before.refreshes;
         lap.lap(&mut self.phase_times.search);
         if self.params.solver.is_incompressible() {
             self.step_iisph(partners, lap)
