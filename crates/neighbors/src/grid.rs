@@ -194,6 +194,16 @@ impl GridGeometry {
         }
     }
 
+    /// The same cells with a search radius of `radius` (m), at most the one they were made
+    /// for: the rows [`query_point`](Self::query_point) gives still cover the smaller sphere,
+    /// and the distance test is the new radius's.
+    pub(crate) fn with_radius(&self, radius: f32) -> Self {
+        Self {
+            radius2: radius * radius,
+            ..self.clone()
+        }
+    }
+
     /// True when `other` bins points into the same cells.
     pub(crate) fn same_cells(&self, other: &Self) -> bool {
         self.origin == other.origin

@@ -90,10 +90,11 @@ impl NeighborSearch {
         Plan::Refresh
     }
 
-    /// The refresh planned by [`plan`](Self::plan): bins every set at the bare radius,
-    /// searches the fast particles afresh and filters everyone else's candidates.
+    /// The refresh planned by [`plan`](Self::plan): bins every set, searches the fast
+    /// particles afresh and filters everyone else's candidates. The bins are the scan's cells
+    /// (`radius + skin`), so static sets keep theirs, here and at the next scan.
     pub(super) fn refresh(&mut self, positions: &[&[Vec3]]) -> Result<(), SearchError> {
-        self.bin_sets(positions, self.radius)?;
+        self.bin_sets(positions, self.scan_radius())?;
         let n_sets = self.sets.len();
         let mut direct = std::mem::take(&mut self.direct);
         for q in 0..n_sets {
@@ -131,12 +132,12 @@ impl NeighborSearch {
         Ok(())
     }
 
-    /// The fast particles of set `q` searched afresh in each of `targets` at the bare radius,
-    /// as a scan without the skin would (sorted, the set's pair filter applied): one list per
-    /// target, a row per fast particle in `fast[q]`'s order.
+    /// The fast particles of set `q` searched afresh in each of `targets` at the bare radius
+    /// (in the scan's larger cells), as a scan without the skin would (sorted, the set's pair
+    /// filter applied): one list per target, a row per fast particle in `fast[q]`'s order.
     fn search_fast(&self, q: usize, targets: &[usize], positions: &[&[Vec3]]) -> Vec<NeighborList> {
         let fast = &self.fast[q];
-        let geometry = &self.geometry;
+        let geometry = &self.geometry.with_radius(self.radius);
         let sets = &self.sets;
         let query = positions[q];
         let parts: Vec<Vec<(Vec<usize>, Vec<u32>)>> = fast
