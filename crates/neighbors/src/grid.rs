@@ -346,13 +346,22 @@ impl BucketTable {
     /// True when `positions` are exactly the points binned last time (a static set, such as
     /// walls), so a rebuild in the same geometry would change nothing.
     pub(crate) fn holds(&self, positions: &[Vec3]) -> bool {
+        const BLOCK: usize = 4096;
         let [xs, ys, zs] = &self.sorted_xyz;
+        // Whole blocks without branches: a per-position parallel test cost several times as
+        // much.
         positions.len() == self.sorted_index.len()
             && self
                 .sorted_index
-                .par_iter()
+                .par_chunks(BLOCK)
                 .enumerate()
-                .all(|(k, &i)| positions[i as usize] == Vec3::new(xs[k], ys[k], zs[k]))
+                .all(|(c, ids)| {
+                    let base = c * BLOCK;
+                    ids.iter().enumerate().fold(true, |same, (k, &i)| {
+                        let k = base + k;
+                        same & (positions[i as usize] == Vec3::new(xs[k], ys[k], zs[k]))
+                    })
+                })
     }
 
     /// Bins `positions` (already checked finite and inside `g`) by counting sort.
