@@ -26,7 +26,7 @@ pub struct PhaseTimes {
     /// Pressure iterations of the incompressible solver, summed over the steps.
     pub pressure_iterations: u64,
     /// Steps whose neighbour search scanned the grid (all of them without a search skin;
-    /// with one, the others only filtered the skin's candidates).
+    /// with one, the others filtered the skin's candidates or refreshed a few particles).
     pub search_rebuilds: u64,
     /// Steps whose neighbour search, with a skin, searched only the few particles that moved
     /// far since the last scan and kept everyone else's candidates (no grid scan).

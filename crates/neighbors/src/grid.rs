@@ -1,8 +1,7 @@
 //! Grid geometry and the per-set bucket table built by counting sort.
 
 use crate::error::SearchError;
-use crate::points::distance2;
-use crate::points::first_non_finite;
+use crate::points::{distance2, first_non_finite, TEST_BLOCK};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
@@ -346,17 +345,16 @@ impl BucketTable {
     /// True when `positions` are exactly the points binned last time (a static set, such as
     /// walls), so a rebuild in the same geometry would change nothing.
     pub(crate) fn holds(&self, positions: &[Vec3]) -> bool {
-        const BLOCK: usize = 4096;
         let [xs, ys, zs] = &self.sorted_xyz;
         // Whole blocks without branches: a per-position parallel test cost several times as
         // much.
         positions.len() == self.sorted_index.len()
             && self
                 .sorted_index
-                .par_chunks(BLOCK)
+                .par_chunks(TEST_BLOCK)
                 .enumerate()
                 .all(|(c, ids)| {
-                    let base = c * BLOCK;
+                    let base = c * TEST_BLOCK;
                     ids.iter().enumerate().fold(true, |same, (k, &i)| {
                         let k = base + k;
                         same & (positions[i as usize] == Vec3::new(xs[k], ys[k], zs[k]))

@@ -12,14 +12,15 @@ pub(crate) fn distance2(a: Vec3, b: Vec3) -> f32 {
     dx * dx + dy * dy + dz * dz
 }
 
-/// Positions per block of [`first_non_finite`]'s parallel test.
-const FINITE_BLOCK: usize = 4096;
+/// Positions per block of a whole-set parallel test ([`first_non_finite`],
+/// `BucketTable::holds`): each block is one plain loop without branches.
+pub(crate) const TEST_BLOCK: usize = 4096;
 
 /// Index of the first non-finite position, found deterministically in parallel: each block
 /// is tested whole without branches (a loop the compiler vectorises; a per-position parallel
 /// search cost several times as much), then the first bad block is searched.
 pub(crate) fn first_non_finite(positions: &[Vec3]) -> Option<usize> {
-    let block = positions.par_chunks(FINITE_BLOCK).position_first(|block| {
+    let block = positions.par_chunks(TEST_BLOCK).position_first(|block| {
         !block.iter().fold(true, |finite, p| {
             finite
                 & (p.x.abs() < f32::INFINITY)
@@ -27,7 +28,7 @@ pub(crate) fn first_non_finite(positions: &[Vec3]) -> Option<usize> {
                 & (p.z.abs() < f32::INFINITY)
         })
     })?;
-    let start = block * FINITE_BLOCK;
+    let start = block * TEST_BLOCK;
     positions[start..]
         .iter()
         .position(|p| !p.is_finite())
@@ -40,19 +41,19 @@ mod tests {
 
     #[test]
     fn the_first_non_finite_position_is_found_across_blocks() {
-        let n = 3 * FINITE_BLOCK + 5;
+        let n = 3 * TEST_BLOCK + 5;
         let mut positions = vec![Vec3::new(1.0, -2.0, f32::MAX); n];
         assert_eq!(first_non_finite(&positions), None);
         assert_eq!(first_non_finite(&[]), None);
         positions[n - 1].z = f32::NEG_INFINITY;
         assert_eq!(first_non_finite(&positions), Some(n - 1));
-        positions[2 * FINITE_BLOCK + 7].x = f32::NAN;
-        assert_eq!(first_non_finite(&positions), Some(2 * FINITE_BLOCK + 7));
+        positions[2 * TEST_BLOCK + 7].x = f32::NAN;
+        assert_eq!(first_non_finite(&positions), Some(2 * TEST_BLOCK + 7));
         // Two in one block, and one in an earlier block: the earliest wins.
-        positions[FINITE_BLOCK + 9].y = f32::INFINITY;
-        positions[FINITE_BLOCK + 3].x = -f32::NAN;
-        assert_eq!(first_non_finite(&positions), Some(FINITE_BLOCK + 3));
-        positions[FINITE_BLOCK - 1].y = f32::NAN;
-        assert_eq!(first_non_finite(&positions), Some(FINITE_BLOCK - 1));
+        positions[TEST_BLOCK + 9].y = f32::INFINITY;
+        positions[TEST_BLOCK + 3].x = -f32::NAN;
+        assert_eq!(first_non_finite(&positions), Some(TEST_BLOCK + 3));
+        positions[TEST_BLOCK - 1].y = f32::NAN;
+        assert_eq!(first_non_finite(&positions), Some(TEST_BLOCK - 1));
     }
 }

@@ -684,8 +684,13 @@ fn refreshes_across_fluid_body_and_walls_equal_a_search_without_a_skin() {
         }
         counts = step(&fluid, &body);
     }
+    // The skin is 20 mm, so the budget is just under 20 mm and a particle is fast from 10 mm.
+    // The risers move 8.02 mm a step: after one step the two largest moves add up to 16 mm
+    // (a filter); from the second on, past the budget, with only those 20 fast (the drift
+    // reaches 6 mm by the twelfth step) and 20 of 937 particles under one in sixteen: a
+    // refresh at each of the steps 2 to 12.
     assert_eq!(counts.rebuilds, 1);
-    assert!(counts.refreshes >= 10, "{counts:?}");
+    assert_eq!(counts.refreshes, 11, "{counts:?}");
     // One body particle jumps: the fluid searches the body directly, so a rescan.
     body[3].y += 0.015;
     let after = step(&fluid, &body);
