@@ -10,7 +10,7 @@ use crate::params::{FluidParams, TimeStepPolicy};
 use crate::partner::{PartnerParticles, PartnerSet, PartnerView};
 use crate::state::FluidState;
 use crate::timing::PhaseTimes;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 use springsph_neighbors::{NeighborSearch, SetId};
 
@@ -61,6 +61,9 @@ pub struct FluidSolver {
     /// Per fluid particle, this step: `p/ρ²` and `m/ρ`, so the force pass divides per
     /// particle, not per pair.
     pub(super) pair_terms: PairTerms,
+    /// Per fluid particle, this step: `(x, m)` packed for the density sums
+    /// (`records::pack_with_weights`).
+    pub(super) density_records: Vec<Vec4>,
     pub(super) velocity_damping: f32,
     pub(super) partners: Option<PartnerSet>,
     pub(super) time: f64,

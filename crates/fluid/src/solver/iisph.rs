@@ -21,9 +21,13 @@
 //! is 0, accelerated by Chebyshev extrapolation ([`ChebyshevWeights`]; what it saves is in
 //! docs/performance.md).
 
-use super::core::{integrate, FluidSolver, StepReport};
+use super::core::{integrate, partner_view, FluidSolver, StepReport};
 use super::kernel_set::{Kernels, ScaledCubic};
-use super::lanes::{add_kernel_terms, add_relative_velocity_terms, gather4, quads, separations4};
+use super::lanes::{
+    add_kernel_terms, add_packed_kernel_terms, add_relative_velocity_terms, gather4, quads,
+    separations4,
+};
+use super::records::{lanes4, pack_with_weights};
 use super::scratch::IisphScratch;
 use crate::error::{deterministic_sum, FluidError};
 use crate::params::PressureSolver;
@@ -41,8 +45,7 @@ use springsph_neighbors::NeighborList;
 /// gather `m_j`. Splits the work by queries with `rayon::join`, without allocating.
 fn fill_mass_gradients(
     kernel: &ScaledCubic,
-    positions: &[Vec3],
-    masses: &[f32],
+    packed: &[Vec4],
     list: &NeighborList,
     queries: std::ops::Range<usize>,
     out: &mut [Vec3],
@@ -52,19 +55,21 @@ fn fill_mass_gradients(
     if queries.len() <= SEQUENTIAL {
         let base = offsets[queries.start];
         for i in queries {
-            let x = positions[i];
+            let x = packed[i].truncate();
             let row = &mut out[offsets[i] - base..offsets[i + 1] - base];
             let neighbors = list.neighbors(i);
             let split = neighbors.len() & !3;
             let (whole, rest) = quads(neighbors);
-            // Four pairs at a time, each lane bit-for-bit `kernel.gradient(..) * m_j`.
+            // Four pairs at a time, each lane bit-for-bit `kernel.gradient(..) * m_j`, the
+            // neighbours' positions and masses from their packed records.
+            let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
             for (j, g) in whole.zip(row[..split].chunks_exact_mut(4)) {
-                let [rx, ry, rz] = separations4(x, positions, j);
+                let [qx, qy, qz, m] = lanes4(j.map(|j| packed[j]));
+                let (rx, ry, rz) = (px - qx, py - qy, pz - qz);
                 let f = kernel
                     .kernel
                     .gradient_factor_r2_x4(rx * rx + ry * ry + rz * rz);
                 let scale = Vec4::splat(kernel.scale);
-                let m = gather4(j, |j| masses[j]);
                 let (gx, gy, gz) = (rx * f * scale * m, ry * f * scale * m, rz * f * scale * m);
                 let (gx, gy, gz) = (gx.to_array(), gy.to_array(), gz.to_array());
                 for (k, g) in g.iter_mut().enumerate() {
@@ -72,8 +77,8 @@ fn fill_mass_gradients(
                 }
             }
             for (g, &j) in row[split..].iter_mut().zip(rest) {
-                let j = j as usize;
-                *g = kernel.gradient(x - positions[j]) * masses[j];
+                let record = packed[j as usize];
+                *g = kernel.gradient(x - record.truncate()) * record.w;
             }
         }
         return;
@@ -81,8 +86,8 @@ fn fill_mass_gradients(
     let mid = queries.start + queries.len() / 2;
     let (left, right) = out.split_at_mut(offsets[mid] - offsets[queries.start]);
     rayon::join(
-        || fill_mass_gradients(kernel, positions, masses, list, queries.start..mid, left),
-        || fill_mass_gradients(kernel, positions, masses, list, mid..queries.end, right),
+        || fill_mass_gradients(kernel, packed, list, queries.start..mid, left),
+        || fill_mass_gradients(kernel, packed, list, mid..queries.end, right),
     );
 }
 
@@ -90,6 +95,9 @@ fn fill_mass_gradients(
 struct Neighborhood<'a> {
     fluid: &'a NeighborList,
     walls: &'a NeighborList,
+    /// The fluid's positions and masses packed, `(x, m)` per particle
+    /// (`records::pack_with_weights`), for the density sums and the pairs' gradients.
+    fluid_records: &'a [Vec4],
     /// Partners with their threshold-scaled boundary masses.
     partners: Option<PartnerView<'a>>,
     /// Partner masses `ψ_b = ρ0 V_b` before the scaling.
@@ -118,28 +126,16 @@ impl FluidSolver {
         scratch
             .pressure
             .extend(self.state.pressures.iter().map(|&p| 0.5 * p));
-        let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
-        let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
-        let partner_lists = match &self.partners {
-            Some(p) => Some(self.search.neighbors(self.fluid_set, p.set)?),
-            None => None,
-        };
-        let view = match (partner_lists, partners.as_ref(), self.partners.as_ref()) {
-            (Some(lists), Some(input), Some(partner)) => Some(PartnerView {
-                lists,
-                positions: input.positions,
-                velocities: input.velocities,
-                masses: &partner.scaled_masses,
-                viscous_masses: &partner.masses,
-                densities: &partner.densities,
-                pressures: &partner.pressures,
-            }),
-            _ => None,
-        };
+        pack_with_weights(
+            &self.state.positions,
+            &self.state.masses,
+            &mut self.density_records,
+        );
         let hood = Neighborhood {
-            fluid: fluid_lists,
-            walls: wall_lists,
-            partners: view,
+            fluid: self.search.neighbors(self.fluid_set, self.fluid_set)?,
+            walls: self.search.neighbors(self.fluid_set, self.wall_set)?,
+            fluid_records: &self.density_records,
+            partners: partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
             partner_unscaled_masses: self.partners.as_ref().map_or(&[], |p| &p.masses),
         };
         let ctx = Context {
@@ -356,7 +352,13 @@ fn densities(ctx: &Context<'_>, state: &mut FluidState, hood: &Neighborhood<'_>)
         .for_each(|(i, density)| {
             let x = positions[i];
             let mut rho = masses[i] * w0;
-            rho = add_kernel_terms(rho, &kernel, x, hood.fluid.neighbors(i), positions, masses);
+            rho = add_packed_kernel_terms(
+                rho,
+                &kernel,
+                x,
+                hood.fluid.neighbors(i),
+                hood.fluid_records,
+            );
             let wall = add_kernel_terms(
                 0.0,
                 &kernel,
@@ -404,8 +406,7 @@ fn setup(
         .resize(hood.fluid.pair_count(), Vec3::ZERO);
     fill_mass_gradients(
         &kernel,
-        &s.positions,
-        &s.masses,
+        hood.fluid_records,
         hood.fluid,
         0..n,
         &mut scratch.mass_gradients,

@@ -1,6 +1,7 @@
 //! Four-lane helpers: neighbour lists taken four at a time, gathered into `Vec4` lanes and
 //! summed back in list order, so every result is bit for bit that of the one-pair loop.
 
+use super::records::lanes4;
 use glam::{Vec3, Vec4};
 use springsph_kernels::{KernelGradient, Poly6, SmoothingKernel, Spiky};
 
@@ -88,6 +89,34 @@ pub(crate) fn add_kernel_terms(
     sum
 }
 
+/// [`add_kernel_terms`] with each neighbour's position and weight read from one packed
+/// record `(x, y, z, weight)` (`records::pack_with_weights`): bit for bit the same sum.
+#[inline(always)]
+pub(crate) fn add_packed_kernel_terms(
+    mut sum: f32,
+    kernel: &impl LaneValue,
+    x: Vec3,
+    neighbors: &[u32],
+    packed: &[Vec4],
+) -> f32 {
+    let (whole, rest) = quads(neighbors);
+    let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
+    for j in whole {
+        let [qx, qy, qz, weights] =
+            lanes4([packed[j[0]], packed[j[1]], packed[j[2]], packed[j[3]]]);
+        let (rx, ry, rz) = (px - qx, py - qy, pz - qz);
+        let terms = weights * kernel.values4(rx * rx + ry * ry + rz * rz);
+        for term in terms.to_array() {
+            sum += term;
+        }
+    }
+    for &j in rest {
+        let record = packed[j as usize];
+        sum += record.w * kernel.value1(x - record.truncate());
+    }
+    sum
+}
+
 /// A neighbour row as whole quads of indices, for the four-lane loops, and the rest.
 #[inline(always)]
 pub(crate) fn quads(row: &[u32]) -> (impl Iterator<Item = [usize; 4]> + '_, &[u32]) {
@@ -137,5 +166,35 @@ pub(crate) fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {
     let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
     for k in 0..4 {
         *sum += Vec3::new(x[k], y[k], z[k]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::records::pack_with_weights;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Reading positions and weights from packed records changes no bit of a kernel sum,
+        /// for every remainder length of the row.
+        #[test]
+        fn packed_kernel_sums_equal_the_arrays_sums(
+            points in prop::collection::vec((prop::array::uniform3(-0.1f32..0.1), 0.5f32..2.0), 1..40),
+            rows in prop::collection::vec(prop::collection::vec(0usize..1000, 0..23), 1..6),
+        ) {
+            let positions: Vec<Vec3> = points.iter().map(|(x, _)| Vec3::from_array(*x)).collect();
+            let weights: Vec<f32> = points.iter().map(|&(_, w)| w).collect();
+            let mut packed = Vec::new();
+            pack_with_weights(&positions, &weights, &mut packed);
+            let kernel = Poly6::new(0.1).unwrap();
+            for row in &rows {
+                let row: Vec<u32> = row.iter().map(|&j| (j % positions.len()) as u32).collect();
+                let x = positions[row.len() % positions.len()];
+                let from_arrays = add_kernel_terms(1.5, &kernel, x, &row, &positions, &weights);
+                let from_records = add_packed_kernel_terms(1.5, &kernel, x, &row, &packed);
+                prop_assert_eq!(from_arrays.to_bits(), from_records.to_bits());
+            }
+        }
     }
 }

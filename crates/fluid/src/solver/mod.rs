@@ -5,8 +5,9 @@
 //!   pressures, partner forces, finiteness);
 //! - `wcsph`: the weakly compressible step (paper eqs. 3–5); `iisph`: the incompressible one;
 //! - leaves used by both and by the partner passes: `eos` (state equation), `pairs` (pair
-//!   forms), `walls` (boundary passes), `lanes` (four-lane helpers), `kernel_set` (the
-//!   kernels of a step), `scratch` (per-step buffers).
+//!   forms), `walls` (boundary passes), `lanes` (four-lane helpers), `records` (packed
+//!   copies of what the pair passes read of a neighbour), `kernel_set` (the kernels of a
+//!   step), `scratch` (per-step buffers).
 
 mod core;
 pub(crate) mod eos;
@@ -14,6 +15,7 @@ mod iisph;
 pub(crate) mod kernel_set;
 pub(crate) mod lanes;
 pub(crate) mod pairs;
+pub(crate) mod records;
 pub(crate) mod scratch;
 pub(crate) mod walls;
 mod wcsph;
@@ -139,6 +141,7 @@ impl FluidSolver {
             wall_base_density,
             wall_pressures: vec![0.0; n_walls],
             pair_terms: PairTerms::default(),
+            density_records: Vec::new(),
             velocity_damping: 0.0,
             partners: None,
             time: 0.0,

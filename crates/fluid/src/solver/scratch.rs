@@ -1,5 +1,6 @@
 //! Per-step buffers of the solvers, kept and reused between steps.
 
+use super::records::ForceRecord;
 use crate::state::FluidState;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -11,21 +12,36 @@ pub(crate) struct PairTerms {
     pub(crate) pressure_over_density2: Vec<f32>,
     /// `m/ρ` (m³).
     pub(crate) volume: Vec<f32>,
+    /// What the force pass reads of each particle as a neighbour, packed.
+    pub(crate) records: Vec<ForceRecord>,
 }
 
 impl PairTerms {
-    pub(crate) fn update(&mut self, state: &FluidState) {
+    /// This step's factors; the records carry `p/ρ²`, or `p` with `muller` (Müller's
+    /// pressure force).
+    pub(crate) fn update(&mut self, state: &FluidState, muller: bool) {
         let n = state.len();
         self.pressure_over_density2.resize(n, 0.0);
         self.volume.resize(n, 0.0);
+        self.records.resize(n, ForceRecord::default());
         self.pressure_over_density2
             .par_iter_mut()
             .zip(self.volume.par_iter_mut())
+            .zip(self.records.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (p_over, volume))| {
+            .for_each(|(i, ((p_over, volume), record))| {
                 let inv_rho = 1.0 / state.densities[i];
-                *p_over = state.pressures[i] * inv_rho * inv_rho;
+                let p = state.pressures[i];
+                *p_over = p * inv_rho * inv_rho;
                 *volume = state.masses[i] * inv_rho;
+                *record = ForceRecord {
+                    position_and_pressure: state.positions[i].extend(if muller {
+                        p
+                    } else {
+                        *p_over
+                    }),
+                    velocity_and_volume: state.velocities[i].extend(*volume),
+                };
             });
     }
 }

@@ -4,10 +4,11 @@
 use super::core::{integrate, partner_view, FluidSolver, StepReport};
 use super::eos::pressure;
 use super::lanes::{
-    add_kernel_terms, add_lanes, add_relative_velocity_terms, gather4, quads, separations4,
+    add_kernel_terms, add_lanes, add_packed_kernel_terms, gather4, quads, separations4,
     LaneGradient, LaneValue,
 };
 use super::pairs::{wall_contact_factor4, wall_contact_term, PressurePair};
+use super::records::{lanes4, pack_with_weights};
 use super::scratch::PairTerms;
 use super::walls::Walls;
 use crate::boundary::Boundary;
@@ -60,8 +61,12 @@ impl FluidSolver {
             fluid_lists,
             wall_lists,
             partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
+            &mut self.density_records,
         );
-        self.pair_terms.update(&self.state);
+        self.pair_terms.update(
+            &self.state,
+            self.params.pressure_force == PressureForce::Muller,
+        );
         lap.lap(&mut self.phase_times.density);
         // Partner and wall pressures extrapolate this step's fluid pressures.
         self.boundary_pressures(partners.as_ref())?;
@@ -103,7 +108,9 @@ impl FluidSolver {
 }
 
 /// Paper eq. 3 (`ρ_i = Σ_j m_j W`, self included, `W` poly6 with the paper's kernels) plus the
-/// walls' `ψ_b = ρ0_i V_b`, then eq. 4 (or Tait) for the pressure.
+/// walls' `ψ_b = ρ0_i V_b`, then eq. 4 (or Tait) for the pressure. `packed` is filled with
+/// the fluid's `(x, m)` for the sums (`records::pack_with_weights`).
+#[allow(clippy::too_many_arguments)]
 fn density_and_pressure<D: LaneValue + Sync>(
     params: &FluidParams,
     kernel: &D,
@@ -112,6 +119,7 @@ fn density_and_pressure<D: LaneValue + Sync>(
     fluid_lists: &NeighborList,
     wall_lists: &NeighborList,
     partners: Option<PartnerView<'_>>,
+    packed: &mut Vec<Vec4>,
 ) {
     let FluidState {
         positions,
@@ -124,6 +132,8 @@ fn density_and_pressure<D: LaneValue + Sync>(
     let (positions, masses, rest_densities) = (&*positions, &*masses, &*rest_densities);
     let (wall_positions, wall_volumes) = (boundary.positions(), boundary.volumes());
     let w0 = kernel.value1(Vec3::ZERO);
+    pack_with_weights(positions, masses, packed);
+    let packed = &*packed;
     densities
         .par_iter_mut()
         .zip(pressures.par_iter_mut())
@@ -131,7 +141,7 @@ fn density_and_pressure<D: LaneValue + Sync>(
         .for_each(|(i, (density, p))| {
             let x = positions[i];
             let mut rho = masses[i] * w0;
-            rho = add_kernel_terms(rho, kernel, x, fluid_lists.neighbors(i), positions, masses);
+            rho = add_packed_kernel_terms(rho, kernel, x, fluid_lists.neighbors(i), packed);
             let wall = add_kernel_terms(
                 0.0,
                 kernel,
@@ -205,27 +215,38 @@ fn accelerations<G: LaneGradient>(
             let mut pressure_sum = Vec3::ZERO;
             let mut viscous_sum = Vec3::ZERO;
             let (p_over, volume) = (&terms.pressure_over_density2, &terms.volume);
+            let records = &terms.records;
             let p_over_i = p_over[i];
             let half_inv_rho = 0.5 * inv_rho;
             // Symmetric: m_j (p_i/ρ_i² + p_j/ρ_j²); Müller: (m_j/ρ_j)(p_i + p_j)/(2ρ_i).
-            // Four pairs at a time (the kernels' four-lane forms), summed lane by lane in
-            // list order: bit-for-bit the one-pair loop below, in less time.
+            // Four pairs at a time (the kernels' four-lane forms), each neighbour's data from
+            // its packed record, summed lane by lane in list order: bit-for-bit the one-pair
+            // loop below, in less time.
             let (fluid_quads, rest) = quads(fluid_lists.neighbors(i));
+            let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
+            let (vx, vy, vz) = (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
             for j in fluid_quads {
-                let [rx, ry, rz] = separations4(x, positions, j);
+                let record = |k: usize| &records[j[k]];
+                let [qx, qy, qz, q] = lanes4([0, 1, 2, 3].map(|k| record(k).position_and_pressure));
+                let (rx, ry, rz) = (px - qx, py - qy, pz - qz);
                 let r2 = rx * rx + ry * ry + rz * rz;
+                let [ux, uy, uz, volumes] =
+                    lanes4([0, 1, 2, 3].map(|k| record(k).velocity_and_volume));
                 let factor = if muller {
-                    gather4(j, |j| volume[j])
-                        * (Vec4::splat(p) + gather4(j, |j| pressures[j]))
-                        * Vec4::splat(half_inv_rho)
+                    volumes * (Vec4::splat(p) + q) * Vec4::splat(half_inv_rho)
                 } else {
-                    gather4(j, |j| masses[j]) * (Vec4::splat(p_over_i) + gather4(j, |j| p_over[j]))
+                    gather4(j, |j| masses[j]) * (Vec4::splat(p_over_i) + q)
                 };
                 let g = gradient.factors4(r2) * factor;
                 add_lanes(&mut pressure_sum, rx * g, ry * g, rz * g);
                 if mu > 0.0 {
-                    let w = gather4(j, |j| volume[j]) * viscosity.laplacian_r2_x4(r2);
-                    add_relative_velocity_terms(&mut viscous_sum, velocities, v, j, w);
+                    let w = volumes * viscosity.laplacian_r2_x4(r2);
+                    add_lanes(
+                        &mut viscous_sum,
+                        (ux - vx) * w,
+                        (uy - vy) * w,
+                        (uz - vz) * w,
+                    );
                 }
             }
             for &j in rest {
