@@ -58,8 +58,8 @@ pub struct FluidSolver {
     pub(super) wall_base_density: Vec<f32>,
     pub(super) wall_densities: Vec<f32>,
     pub(super) wall_pressures: Vec<f32>,
-    /// Per fluid particle, this step: `p/ρ²` and `m/ρ`, so the force pass divides per
-    /// particle, not per pair.
+    /// Per fluid particle, this step: the force pass's packed records, with `p/ρ²` and `m/ρ`
+    /// so that the pass divides per particle, not per pair.
     pub(super) pair_terms: PairTerms,
     /// Per fluid particle, this step: `(x, m)` packed for the density sums
     /// (`records::pack_with_weights`).

@@ -5,42 +5,28 @@ use crate::state::FluidState;
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// Per-particle factors of the pair forces, computed once per step after the densities.
+/// What the force pass reads of each fluid particle as a neighbour, computed once per step
+/// after the densities, so that the pass divides per particle, not per pair.
 #[derive(Debug, Default)]
 pub(crate) struct PairTerms {
-    /// `p/ρ²` (Pa·m⁶/kg²).
-    pub(crate) pressure_over_density2: Vec<f32>,
-    /// `m/ρ` (m³).
-    pub(crate) volume: Vec<f32>,
-    /// What the force pass reads of each particle as a neighbour, packed.
+    /// `(x, p/ρ²)` (or `(x, p)` for Müller's pressure force) and `(v, m/ρ)`, packed.
     pub(crate) records: Vec<ForceRecord>,
 }
 
 impl PairTerms {
-    /// This step's factors; the records carry `p/ρ²`, or `p` with `muller` (Müller's
-    /// pressure force).
+    /// This step's records; they carry `p/ρ²` (Pa·m⁶/kg²), or `p` (Pa) with `muller`.
     pub(crate) fn update(&mut self, state: &FluidState, muller: bool) {
-        let n = state.len();
-        self.pressure_over_density2.resize(n, 0.0);
-        self.volume.resize(n, 0.0);
-        self.records.resize(n, ForceRecord::default());
-        self.pressure_over_density2
+        self.records.resize(state.len(), ForceRecord::default());
+        self.records
             .par_iter_mut()
-            .zip(self.volume.par_iter_mut())
-            .zip(self.records.par_iter_mut())
             .enumerate()
-            .for_each(|(i, ((p_over, volume), record))| {
+            .for_each(|(i, record)| {
                 let inv_rho = 1.0 / state.densities[i];
                 let p = state.pressures[i];
-                *p_over = p * inv_rho * inv_rho;
-                *volume = state.masses[i] * inv_rho;
+                let q = if muller { p } else { p * inv_rho * inv_rho };
                 *record = ForceRecord {
-                    position_and_pressure: state.positions[i].extend(if muller {
-                        p
-                    } else {
-                        *p_over
-                    }),
-                    velocity_and_volume: state.velocities[i].extend(*volume),
+                    position_and_pressure: state.positions[i].extend(q),
+                    velocity_and_volume: state.velocities[i].extend(state.masses[i] * inv_rho),
                 };
             });
     }

@@ -214,9 +214,9 @@ fn accelerations<G: LaneGradient>(
             let pair = |m: f32, rho_j: f32, p_j: f32| pairing.factor(m, rho_j, p_j);
             let mut pressure_sum = Vec3::ZERO;
             let mut viscous_sum = Vec3::ZERO;
-            let (p_over, volume) = (&terms.pressure_over_density2, &terms.volume);
             let records = &terms.records;
-            let p_over_i = p_over[i];
+            // `p_i/ρ_i²` with the symmetric form (unused with Müller's, whose records carry `p`).
+            let p_over_i = records[i].position_and_pressure.w;
             let half_inv_rho = 0.5 * inv_rho;
             // Symmetric: m_j (p_i/ρ_i² + p_j/ρ_j²); Müller: (m_j/ρ_j)(p_i + p_j)/(2ρ_i).
             // Four pairs at a time (the kernels' four-lane forms), each neighbour's data from
@@ -251,16 +251,22 @@ fn accelerations<G: LaneGradient>(
             }
             for &j in rest {
                 let j = j as usize;
-                let r = x - positions[j];
+                let (position_and_q, velocity_and_volume) = (
+                    records[j].position_and_pressure,
+                    records[j].velocity_and_volume,
+                );
+                let (q, volume) = (position_and_q.w, velocity_and_volume.w);
+                let r = x - position_and_q.truncate();
                 let r2 = r.length_squared();
                 let factor = if muller {
-                    volume[j] * (p + pressures[j]) * half_inv_rho
+                    volume * (p + q) * half_inv_rho
                 } else {
-                    masses[j] * (p_over_i + p_over[j])
+                    masses[j] * (p_over_i + q)
                 };
                 pressure_sum += r * (gradient.factor1(r2) * factor);
                 if mu > 0.0 {
-                    viscous_sum += (velocities[j] - v) * (volume[j] * viscosity.laplacian_r2(r2));
+                    viscous_sum += (velocity_and_volume.truncate() - v)
+                        * (volume * viscosity.laplacian_r2(r2));
                 }
             }
             // Partner (body) particles: like fluid neighbours, with their threshold-scaled mass
