@@ -19,14 +19,18 @@
 //! `a_ii = −Δt²/ρ_i² [(Σ_j m_j ∇W_ij + B_i)·(Σ_j m_j ∇W_ij + 2 B_i) + m_i Σ_j m_j |∇W_ij|²]`,
 //! warm-started from half the last step's pressure, and, unless the solver's `spectral_radius`
 //! is 0, accelerated by Chebyshev extrapolation ([`ChebyshevWeights`]; what it saves is in
-//! docs/performance.md).
+//! docs/performance.md). The fluid pairs' `m_j ∇W_ij` are computed once per step into groups
+//! of four (`pair_groups`), which the set-up and both passes of each iteration read four
+//! pairs at a time; each particle's lanes are added in a fixed order, so a run does not depend
+//! on the thread count.
 
 use super::core::{integrate, partner_view, FluidSolver, StepReport};
-use super::kernel_set::{Kernels, ScaledCubic};
+use super::kernel_set::Kernels;
 use super::lanes::{
     add_kernel_terms, add_packed_kernel_terms, add_relative_velocity_terms, gather4, quads,
     separations4,
 };
+use super::pair_groups::{lane_sum, lane_sum3};
 use super::records::{lanes4, pack_with_weights};
 use super::scratch::IisphScratch;
 use crate::error::{deterministic_sum, FluidError};
@@ -38,58 +42,6 @@ use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 use springsph_kernels::KernelLaplacian;
 use springsph_neighbors::NeighborList;
-
-/// Fills `out[k]` with `m_j ∇W_ij` for each pair `k = (i, j)` of `list` whose query `i` lies
-/// in `queries`, `out` being that range's part of the list's index array. The mass is folded
-/// in once per step so that the solve's passes, which read these every iteration, need not
-/// gather `m_j`. Splits the work by queries with `rayon::join`, without allocating.
-fn fill_mass_gradients(
-    kernel: &ScaledCubic,
-    packed: &[Vec4],
-    list: &NeighborList,
-    queries: std::ops::Range<usize>,
-    out: &mut [Vec3],
-) {
-    const SEQUENTIAL: usize = 512;
-    let offsets = list.offsets();
-    if queries.len() <= SEQUENTIAL {
-        let base = offsets[queries.start];
-        for i in queries {
-            let x = packed[i].truncate();
-            let row = &mut out[offsets[i] - base..offsets[i + 1] - base];
-            let neighbors = list.neighbors(i);
-            let split = neighbors.len() & !3;
-            let (whole, rest) = quads(neighbors);
-            // Four pairs at a time, each lane bit-for-bit `kernel.gradient(..) * m_j`, the
-            // neighbours' positions and masses from their packed records.
-            let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
-            for (j, g) in whole.zip(row[..split].chunks_exact_mut(4)) {
-                let [qx, qy, qz, m] = lanes4(j.map(|j| packed[j]));
-                let (rx, ry, rz) = (px - qx, py - qy, pz - qz);
-                let f = kernel
-                    .kernel
-                    .gradient_factor_r2_x4(rx * rx + ry * ry + rz * rz);
-                let scale = Vec4::splat(kernel.scale);
-                let (gx, gy, gz) = (rx * f * scale * m, ry * f * scale * m, rz * f * scale * m);
-                let (gx, gy, gz) = (gx.to_array(), gy.to_array(), gz.to_array());
-                for (k, g) in g.iter_mut().enumerate() {
-                    *g = Vec3::new(gx[k], gy[k], gz[k]);
-                }
-            }
-            for (g, &j) in row[split..].iter_mut().zip(rest) {
-                let record = packed[j as usize];
-                *g = kernel.gradient(x - record.truncate()) * record.w;
-            }
-        }
-        return;
-    }
-    let mid = queries.start + queries.len() / 2;
-    let (left, right) = out.split_at_mut(offsets[mid] - offsets[queries.start]);
-    rayon::join(
-        || fill_mass_gradients(kernel, packed, list, queries.start..mid, left),
-        || fill_mass_gradients(kernel, packed, list, mid..queries.end, right),
-    );
-}
 
 /// What one fluid particle sees of the other fluid particles, walls and partners.
 struct Neighborhood<'a> {
@@ -161,8 +113,8 @@ impl FluidSolver {
             .resize(scratch.pressure.len(), 0.0);
         loop {
             let weight = chebyshev.next_weight();
-            pressure_accelerations(&self.state, &hood, &mut scratch);
-            let error = jacobi_update(&self.state, &hood, dt, relaxation, weight, &mut scratch);
+            pressure_accelerations(&self.state, &mut scratch);
+            let error = jacobi_update(&self.state, dt, relaxation, weight, &mut scratch);
             iterations += 1;
             if (iterations >= 2 && error <= f64::from(max_density_error))
                 || iterations >= max_iterations.max(2)
@@ -194,7 +146,7 @@ impl FluidSolver {
                 run_start_error = error;
             }
         }
-        pressure_accelerations(&self.state, &hood, &mut scratch);
+        pressure_accelerations(&self.state, &mut scratch);
         lap.lap(&mut self.phase_times.pressure_solve);
 
         // Accelerations = non-pressure + pressure; the state keeps the final pressures.
@@ -202,7 +154,7 @@ impl FluidSolver {
             .accelerations
             .par_iter_mut()
             .zip(scratch.pressure_acceleration.par_iter())
-            .for_each(|(a, ap)| *a += *ap);
+            .for_each(|(a, ap)| *a += ap.truncate());
         self.state.pressures.copy_from_slice(&scratch.pressure);
         lap.lap(&mut self.phase_times.forces);
 
@@ -388,31 +340,23 @@ fn setup(
     scratch: &mut IisphScratch,
 ) {
     let n = s.len();
-    scratch.advected.resize(n, Vec3::ZERO);
+    scratch.advected.resize(n, Vec4::ZERO);
     scratch
         .advected
         .par_iter_mut()
         .enumerate()
-        .for_each(|(i, v)| *v = s.velocities[i] + s.accelerations[i] * dt);
+        .for_each(|(i, v)| *v = (s.velocities[i] + s.accelerations[i] * dt).extend(s.masses[i]));
     scratch.source.resize(n, 0.0);
     scratch.diagonal.resize(n, 0.0);
     scratch.boundary_gradient.resize(n, Vec3::ZERO);
-    scratch.pressure_acceleration.resize(n, Vec3::ZERO);
+    scratch.pressure_acceleration.resize(n, Vec4::ZERO);
     scratch.compression.resize(n, 0.0);
     scratch.pressure_over_density2.resize(n, 0.0);
     let kernel = ctx.kernels.cubic;
     scratch
-        .mass_gradients
-        .resize(hood.fluid.pair_count(), Vec3::ZERO);
-    fill_mass_gradients(
-        &kernel,
-        hood.fluid_records,
-        hood.fluid,
-        0..n,
-        &mut scratch.mass_gradients,
-    );
-    let mass_gradients = &scratch.mass_gradients;
-    let offsets = hood.fluid.offsets();
+        .pairs
+        .rebuild(hood.fluid, &kernel, hood.fluid_records);
+    let pairs = &scratch.pairs;
     let advected = &scratch.advected;
     let (wall_positions, wall_volumes) = (ctx.boundary.positions(), ctx.boundary.volumes());
     scratch
@@ -424,22 +368,28 @@ fn setup(
         .for_each(|(i, ((source, diagonal), boundary_gradient))| {
             let (x, v, m, rho, rest) = (
                 s.positions[i],
-                advected[i],
+                advected[i].truncate(),
                 s.masses[i],
                 s.densities[i],
                 s.rest_densities[i],
             );
-            let mut divergence = 0.0f32;
-            let mut fluid_gradient = Vec3::ZERO;
-            let mut gradient2 = 0.0f32;
-            let row = &mass_gradients[offsets[i]..offsets[i + 1]];
-            for (&j, &mass_grad) in hood.fluid.neighbors(i).iter().zip(row) {
-                let j = j as usize;
-                divergence += (v - advected[j]).dot(mass_grad);
-                fluid_gradient += mass_grad;
-                // m_j |∇W_ij|² = |m_j ∇W_ij|² / m_j.
-                gradient2 += mass_grad.length_squared() / s.masses[j];
+            // Four pairs a lane each: `Σ m_j (v*_i − v*_j)·∇W_ij`, `Σ m_j ∇W_ij` and
+            // `m_j |∇W_ij|² = |m_j ∇W_ij|² / m_j` (zero in the padding lanes).
+            let (vx, vy, vz) = (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
+            let mut lanes = [Vec4::ZERO; 5];
+            for group in pairs.row(i) {
+                let j = group.neighbors();
+                let [gx, gy, gz] = group.mass_gradient;
+                let [wx, wy, wz, mj] = lanes4(j.map(|j| advected[j]));
+                lanes[0] += (vx - wx) * gx + (vy - wy) * gy + (vz - wz) * gz;
+                lanes[1] += gx;
+                lanes[2] += gy;
+                lanes[3] += gz;
+                lanes[4] += (gx * gx + gy * gy + gz * gz) / mj;
             }
+            let mut divergence = lane_sum(lanes[0]);
+            let fluid_gradient = lane_sum3(lanes[1], lanes[2], lanes[3]);
+            let gradient2 = lane_sum(lanes[4]);
             let mut boundary = Vec3::ZERO;
             for &b in hood.walls.neighbors(i) {
                 let b = b as usize;
@@ -561,7 +511,7 @@ impl ChebyshevWeights {
 }
 
 /// `a^p` from the current iterate.
-fn pressure_accelerations(s: &FluidState, hood: &Neighborhood<'_>, scratch: &mut IisphScratch) {
+fn pressure_accelerations(s: &FluidState, scratch: &mut IisphScratch) {
     scratch
         .pressure_over_density2
         .par_iter_mut()
@@ -569,19 +519,23 @@ fn pressure_accelerations(s: &FluidState, hood: &Neighborhood<'_>, scratch: &mut
         .zip(s.densities.par_iter())
         .for_each(|((q, &p), &rho)| *q = p / (rho * rho));
     let (p_over, boundary) = (&scratch.pressure_over_density2, &scratch.boundary_gradient);
-    let (mass_gradients, offsets) = (&scratch.mass_gradients, hood.fluid.offsets());
+    let pairs = &scratch.pairs;
     scratch
         .pressure_acceleration
         .par_iter_mut()
         .enumerate()
         .for_each(|(i, ap)| {
             let p_over_i = p_over[i];
-            let mut sum = Vec3::ZERO;
-            let row = &mass_gradients[offsets[i]..offsets[i + 1]];
-            for (&j, &mass_grad) in hood.fluid.neighbors(i).iter().zip(row) {
-                sum += mass_grad * (p_over_i + p_over[j as usize]);
+            let q = Vec4::splat(p_over_i);
+            let mut sums = [Vec4::ZERO; 3];
+            for group in pairs.row(i) {
+                let w = q + gather4(group.neighbors(), |j| p_over[j]);
+                for (sum, g) in sums.iter_mut().zip(group.mass_gradient) {
+                    *sum += g * w;
+                }
             }
-            *ap = -sum - boundary[i] * (2.0 * p_over_i);
+            let sum = lane_sum3(sums[0], sums[1], sums[2]);
+            *ap = (-sum - boundary[i] * (2.0 * p_over_i)).extend(0.0);
         });
 }
 
@@ -590,7 +544,6 @@ fn pressure_accelerations(s: &FluidState, hood: &Neighborhood<'_>, scratch: &mut
 /// update.
 fn jacobi_update(
     s: &FluidState,
-    hood: &Neighborhood<'_>,
     dt: f32,
     relaxation: f32,
     weight: f32,
@@ -605,10 +558,9 @@ fn jacobi_update(
         pressure,
         previous_pressure,
         compression,
-        mass_gradients,
+        pairs,
         ..
     } = scratch;
-    let (mass_gradients, offsets) = (&*mass_gradients, hood.fluid.offsets());
     let (source, diagonal, boundary, ap) = (
         &*source,
         &*diagonal,
@@ -622,11 +574,15 @@ fn jacobi_update(
         .zip(compression.par_iter_mut())
         .enumerate()
         .for_each(|(i, ((p, previous), error))| {
-            let mut product = ap[i].dot(boundary[i]);
-            let row = &mass_gradients[offsets[i]..offsets[i + 1]];
-            for (&j, &mass_grad) in hood.fluid.neighbors(i).iter().zip(row) {
-                product += (ap[i] - ap[j as usize]).dot(mass_grad);
+            let a_i = ap[i];
+            let (ax, ay, az) = (Vec4::splat(a_i.x), Vec4::splat(a_i.y), Vec4::splat(a_i.z));
+            let mut lanes = Vec4::ZERO;
+            for group in pairs.row(i) {
+                let [bx, by, bz, _] = lanes4(group.neighbors().map(|j| ap[j]));
+                let [gx, gy, gz] = group.mass_gradient;
+                lanes += (ax - bx) * gx + (ay - by) * gy + (az - bz) * gz;
             }
+            let product = a_i.truncate().dot(boundary[i]) + lane_sum(lanes);
             let residual = source[i] - dt2 * product;
             *error = (-residual).max(0.0) / s.rest_densities[i];
             let a = diagonal[i];

@@ -6,14 +6,16 @@
 //! - `wcsph`: the weakly compressible step (paper eqs. 3–5); `iisph`: the incompressible one;
 //! - leaves used by both and by the partner passes: `eos` (state equation), `pairs` (pair
 //!   forms), `walls` (boundary passes), `lanes` (four-lane helpers), `records` (packed
-//!   copies of what the pair passes read of a neighbour), `kernel_set` (the kernels of a
-//!   step), `scratch` (per-step buffers).
+//!   copies of what the pair passes read of a neighbour), `pair_groups` (IISPH's fluid pairs
+//!   in groups of four, gradients by lanes), `kernel_set` (the kernels of a step), `scratch`
+//!   (per-step buffers).
 
 mod core;
 pub(crate) mod eos;
 mod iisph;
 pub(crate) mod kernel_set;
 pub(crate) mod lanes;
+pub(crate) mod pair_groups;
 pub(crate) mod pairs;
 pub(crate) mod records;
 pub(crate) mod scratch;

@@ -1,8 +1,9 @@
 //! Per-step buffers of the solvers, kept and reused between steps.
 
+use super::pair_groups::PairGroups;
 use super::records::ForceRecord;
 use crate::state::FluidState;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 /// What the force pass reads of each fluid particle as a neighbour, computed once per step
@@ -35,25 +36,26 @@ impl PairTerms {
 /// Buffers of the IISPH step, reused from step to step.
 #[derive(Debug, Default)]
 pub(crate) struct IisphScratch {
-    /// Advected velocities `v*` (m/s).
-    pub(crate) advected: Vec<Vec3>,
+    /// Advected velocities `v*` (m/s) with the mass `m` (kg) as `w`, what the set-up reads
+    /// of a neighbour, loaded four at a time as lanes.
+    pub(crate) advected: Vec<Vec4>,
     /// Source terms `s_i` (kg/m³).
     pub(crate) source: Vec<f32>,
     /// Diagonal `a_ii` (kg/m³ per Pa).
     pub(crate) diagonal: Vec<f32>,
     /// `B_i = Σ_k ψ_k ∇W_ik` over walls and partners (kg/m⁴).
     pub(crate) boundary_gradient: Vec<Vec3>,
-    /// Pressure accelerations `a^p` (m/s²).
-    pub(crate) pressure_acceleration: Vec<Vec3>,
+    /// Pressure accelerations `a^p` (m/s²), `w` zero (so four load as lanes).
+    pub(crate) pressure_acceleration: Vec<Vec4>,
     /// The iterate `p` (Pa).
     pub(crate) pressure: Vec<f32>,
     /// The iterate before `pressure` (Pa), for the Chebyshev extrapolation.
     pub(crate) previous_pressure: Vec<f32>,
     /// Per-particle compression of the last iteration.
     pub(crate) compression: Vec<f32>,
-    /// `m_j ∇W_ij` of every fluid pair, aligned with the fluid neighbour list's indices:
-    /// computed once per step, read by every iteration.
-    pub(crate) mass_gradients: Vec<Vec3>,
+    /// The fluid pairs in groups of four with `m_j ∇W_ij` by lanes: computed once per step,
+    /// read by the set-up and every iteration.
+    pub(crate) pairs: PairGroups,
     /// `p/ρ²` of the current iterate.
     pub(crate) pressure_over_density2: Vec<f32>,
 }
