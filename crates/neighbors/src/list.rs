@@ -125,15 +125,16 @@ impl NeighborList {
         let blocks = rayon::current_num_threads().clamp(1, 64);
         let block_rows = rows.div_ceil(blocks).max(1);
         let sources = source.len();
-        // The smallest and largest target of each chunk of `source`'s rows.
+        // The smallest and largest target of each chunk of `source`'s rows: each row's first
+        // and last entries, the rows being ascending.
         let reach: Vec<(u32, u32)> = (0..sources.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let span = c * CHUNK..((c + 1) * CHUNK).min(sources);
-                span.fold((u32::MAX, 0), |(lo, hi), j| {
-                    let row = source.neighbors(j);
-                    row.iter()
-                        .fold((lo, hi), |(lo, hi), &t| (lo.min(t), hi.max(t)))
+                span.fold((u32::MAX, 0), |(lo, hi), j| match source.neighbors(j) {
+                    [] => (lo, hi),
+                    [first, .., last] => (lo.min(*first), hi.max(*last)),
+                    [only] => (lo.min(*only), hi.max(*only)),
                 })
             })
             .collect();
@@ -208,15 +209,19 @@ impl NeighborList {
 /// Writes the ascending merge of the ascending `a` and `b` (`out.len()` entries in all) to `out`.
 fn merge_ascending(a: &[u32], b: &[u32], out: &mut [u32]) {
     let (mut i, mut j) = (0, 0);
-    for slot in out.iter_mut() {
-        if j >= b.len() || (i < a.len() && a[i] < b[j]) {
-            *slot = a[i];
-            i += 1;
-        } else {
-            *slot = b[j];
-            j += 1;
-        }
+    let mut k = 0;
+    // While both have entries, the pick is a select and the cursors advance by it (no
+    // branch to mispredict); then the rest of the one left.
+    while i < a.len() && j < b.len() {
+        let (x, y) = (a[i], b[j]);
+        let take_a = x < y;
+        out[k] = if take_a { x } else { y };
+        i += usize::from(take_a);
+        j += usize::from(!take_a);
+        k += 1;
     }
+    let rest = if i < a.len() { &a[i..] } else { &b[j..] };
+    out[k..].copy_from_slice(rest);
 }
 
 /// Turns counts at each row's end offset (`offsets[0] == 0`) into CSR offsets.
@@ -265,4 +270,27 @@ fn copy_chunks(dst: &mut [u32], chunks: &[ChunkSet], slot: usize, offsets: &[usi
         || copy_chunks(left, left_chunks, slot, offsets, first),
         || copy_chunks(right, right_chunks, slot, offsets, first + mid),
     );
+}
+
+#[cfg(test)]
+mod merge_tests {
+    use super::merge_ascending;
+
+    #[test]
+    fn merging_two_ascending_rows_gives_their_ascending_union() {
+        let cases: [(&[u32], &[u32]); 5] = [
+            (&[], &[]),
+            (&[1, 4, 9], &[]),
+            (&[], &[2, 3]),
+            (&[1, 4, 9], &[0, 2, 3, 10, 11]),
+            (&[5, 6, 7], &[1, 2]),
+        ];
+        for (a, b) in cases {
+            let mut expected: Vec<u32> = a.iter().chain(b).copied().collect();
+            expected.sort_unstable();
+            let mut out = vec![u32::MAX; a.len() + b.len()];
+            merge_ascending(a, b, &mut out);
+            assert_eq!(out, expected, "{a:?} with {b:?}");
+        }
+    }
 }
