@@ -21,15 +21,13 @@
 //! is 0, accelerated by Chebyshev extrapolation ([`ChebyshevWeights`]; what it saves is in
 //! docs/performance.md). The fluid pairs' `m_j ∇W_ij` are computed once per step into groups
 //! of four (`pair_groups`), which the set-up and both passes of each iteration read four
-//! pairs at a time; each particle's lanes are added in a fixed order, so a run does not depend
-//! on the thread count.
+//! pairs at a time; the same pass over the pairs adds the fluid's density sums and keeps the
+//! viscosity kernel's Laplacians for the viscosity. Each particle's lanes are added in a fixed
+//! order, so a run does not depend on the thread count.
 
 use super::core::{integrate, partner_view, FluidSolver, StepReport};
 use super::kernel_set::Kernels;
-use super::lanes::{
-    add_kernel_terms, add_packed_kernel_terms, add_relative_velocity_terms, gather4, quads,
-    separations4,
-};
+use super::lanes::{add_kernel_terms, add_lanes, gather4};
 use super::pair_groups::{lane_sum, lane_sum3};
 use super::records::{lanes4, pack_with_weights};
 use super::scratch::IisphScratch;
@@ -48,7 +46,7 @@ struct Neighborhood<'a> {
     fluid: &'a NeighborList,
     walls: &'a NeighborList,
     /// The fluid's positions and masses packed, `(x, m)` per particle
-    /// (`records::pack_with_weights`), for the density sums and the pairs' gradients.
+    /// (`records::pack_with_weights`), for the pair groups' gradients and density sums.
     fluid_records: &'a [Vec4],
     /// Partners with their threshold-scaled boundary masses.
     partners: Option<PartnerView<'a>>,
@@ -95,8 +93,17 @@ impl FluidSolver {
             kernels: &self.kernels,
             boundary: &self.boundary,
         };
-        densities(&ctx, &mut self.state, &hood);
-        non_pressure_accelerations(&ctx, &mut self.state, &hood);
+        // One pass over the fluid pairs for their gradients, the density sums and the
+        // viscosity's Laplacians.
+        let viscosity = (self.params.viscosity > 0.0).then_some(&self.kernels.viscosity);
+        scratch.pairs.rebuild(
+            hood.fluid,
+            &self.kernels.cubic,
+            viscosity,
+            hood.fluid_records,
+        );
+        densities(&ctx, &mut self.state, &hood, &mut scratch);
+        non_pressure_accelerations(&ctx, &mut self.state, &hood, &scratch);
         let (dt, limit) = self.choose_dt();
         setup(&ctx, &self.state, &hood, dt, &mut scratch);
         lap.lap(&mut self.phase_times.density);
@@ -201,23 +208,22 @@ struct Context<'a> {
 /// out of the walls, and that stiff explicit spring (`c²/d` scale) is unstable at the steps
 /// IISPH takes (measured: still water in `hydrostatic` moved at up to 0.5 m/s with it at a
 /// 4 ms step, 0.15 m/s without).
-fn non_pressure_accelerations(ctx: &Context<'_>, state: &mut FluidState, hood: &Neighborhood<'_>) {
+fn non_pressure_accelerations(
+    ctx: &Context<'_>,
+    state: &mut FluidState,
+    hood: &Neighborhood<'_>,
+    scratch: &IisphScratch,
+) {
     let FluidState {
         positions,
         velocities,
-        masses,
         densities,
         accelerations,
         rest_densities,
         ..
     } = state;
-    let (positions, velocities, masses, densities, rest_densities) = (
-        &*positions,
-        &*velocities,
-        &*masses,
-        &*densities,
-        &*rest_densities,
-    );
+    let (positions, velocities, densities, rest_densities) =
+        (&*positions, &*velocities, &*densities, &*rest_densities);
     let params = ctx.params;
     let viscosity = ctx.kernels.viscosity;
     let cubic = ctx.kernels.cubic;
@@ -227,6 +233,7 @@ fn non_pressure_accelerations(ctx: &Context<'_>, state: &mut FluidState, hood: &
     let friction = ctx.boundary.friction_factors();
     let gravity = params.gravity_vector();
     let rest = params.rest_density;
+    let (pairs, velocity_volume) = (&scratch.pairs, &scratch.velocity_volume);
     accelerations
         .par_iter_mut()
         .enumerate()
@@ -235,18 +242,14 @@ fn non_pressure_accelerations(ctx: &Context<'_>, state: &mut FluidState, hood: &
             let inv_rho = 1.0 / densities[i];
             let mut viscous = Vec3::ZERO;
             if mu > 0.0 {
-                // Four pairs at a time, lane by lane the one-pair loop.
-                let (whole, tail) = quads(hood.fluid.neighbors(i));
-                for j in whole {
-                    let [rx, ry, rz] = separations4(x, positions, j);
-                    let w = gather4(j, |j| masses[j]) / gather4(j, |j| densities[j])
-                        * viscosity.laplacian_r2_x4(rx * rx + ry * ry + rz * rz);
-                    add_relative_velocity_terms(&mut viscous, velocities, v, j, w);
-                }
-                for &j in tail {
-                    let j = j as usize;
-                    viscous += (velocities[j] - v)
-                        * (masses[j] / densities[j] * viscosity.laplacian(x - positions[j]));
+                // Four pairs at a time from the groups' Laplacians (zero in the padding
+                // lanes), lane by lane the one-pair sum `Σ_j (v_j − v_i) m_j/ρ_j ∇²W_ij`.
+                let (vx, vy, vz) = (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
+                for (group, laplacian) in pairs.row(i).iter().zip(pairs.laplacian_row(i)) {
+                    let [wx, wy, wz, volume] =
+                        lanes4(group.neighbors().map(|j| velocity_volume[j]));
+                    let w = volume * *laplacian;
+                    add_lanes(&mut viscous, (wx - vx) * w, (wy - vy) * w, (wz - vz) * w);
                 }
                 if let Some(partner) = &hood.partners {
                     for &b in partner.lists.neighbors(i) {
@@ -284,33 +287,35 @@ fn non_pressure_accelerations(ctx: &Context<'_>, state: &mut FluidState, hood: &
         });
 }
 
-/// Densities with the solver's kernel: `ρ_i = Σ_j m_j W_ij` (self included) plus walls
-/// `ρ0_i V_b` and partners `ψ'_b`.
-fn densities(ctx: &Context<'_>, state: &mut FluidState, hood: &Neighborhood<'_>) {
+/// Densities with the solver's kernel: `ρ_i = Σ_j m_j W_ij` (self included, the pair groups'
+/// kernel sums) plus walls `ρ0_i V_b` and partners `ψ'_b`; and each particle's `(v, m/ρ)`.
+fn densities(
+    ctx: &Context<'_>,
+    state: &mut FluidState,
+    hood: &Neighborhood<'_>,
+    scratch: &mut IisphScratch,
+) {
     let kernel = ctx.kernels.cubic;
-    let w0 = kernel.value(Vec3::ZERO);
     let (wall_positions, wall_volumes) = (ctx.boundary.positions(), ctx.boundary.volumes());
     let FluidState {
         positions,
+        velocities,
         masses,
         densities,
         rest_densities,
         ..
     } = state;
-    let (positions, masses, rest_densities) = (&*positions, &*masses, &*rest_densities);
+    let (positions, velocities, masses, rest_densities) =
+        (&*positions, &*velocities, &*masses, &*rest_densities);
+    let pairs = &scratch.pairs;
+    scratch.velocity_volume.resize(positions.len(), Vec4::ZERO);
     densities
         .par_iter_mut()
+        .zip(scratch.velocity_volume.par_iter_mut())
         .enumerate()
-        .for_each(|(i, density)| {
+        .for_each(|(i, (density, velocity_volume))| {
             let x = positions[i];
-            let mut rho = masses[i] * w0;
-            rho = add_packed_kernel_terms(
-                rho,
-                &kernel,
-                x,
-                hood.fluid.neighbors(i),
-                hood.fluid_records,
-            );
+            let mut rho = pairs.kernel_sum(i);
             let wall = add_kernel_terms(
                 0.0,
                 &kernel,
@@ -327,6 +332,7 @@ fn densities(ctx: &Context<'_>, state: &mut FluidState, hood: &Neighborhood<'_>)
                 }
             }
             *density = rho;
+            *velocity_volume = velocities[i].extend(masses[i] / rho);
         });
 }
 
@@ -353,9 +359,6 @@ fn setup(
     scratch.compression.resize(n, 0.0);
     scratch.pressure_over_density2.resize(n, 0.0);
     let kernel = ctx.kernels.cubic;
-    scratch
-        .pairs
-        .rebuild(hood.fluid, &kernel, hood.fluid_records);
     let pairs = &scratch.pairs;
     let advected = &scratch.advected;
     let (wall_positions, wall_volumes) = (ctx.boundary.positions(), ctx.boundary.volumes());

@@ -143,23 +143,6 @@ pub(crate) fn separations4(x: Vec3, positions: &[Vec3], j: [usize; 4]) -> [Vec4;
     ]
 }
 
-/// Adds `(velocities_j − v) w_j` of four neighbours, lane 0 first (`add_lanes`).
-#[inline(always)]
-pub(crate) fn add_relative_velocity_terms(
-    sum: &mut Vec3,
-    velocities: &[Vec3],
-    v: Vec3,
-    j: [usize; 4],
-    w: Vec4,
-) {
-    add_lanes(
-        sum,
-        (gather4(j, |j| velocities[j].x) - Vec4::splat(v.x)) * w,
-        (gather4(j, |j| velocities[j].y) - Vec4::splat(v.y)) * w,
-        (gather4(j, |j| velocities[j].z) - Vec4::splat(v.z)) * w,
-    );
-}
-
 /// Adds four pairs' terms, lane 0 first, to `sum`: the order a one-pair loop adds them in.
 #[inline(always)]
 pub(crate) fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {

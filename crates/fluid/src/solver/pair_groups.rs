@@ -8,9 +8,10 @@
 //! transposing twelve floats, and does its arithmetic four pairs at a time.
 
 use super::kernel_set::ScaledCubic;
-use super::lanes::LaneGradient;
+use super::lanes::{LaneGradient, LaneValue};
 use super::records::lanes4;
 use glam::{Vec3, Vec4};
+use springsph_kernels::Viscosity;
 use springsph_neighbors::NeighborList;
 
 /// Four pairs of one row: the neighbours' indices and `m_j ∇W_ij` by component (kg/m⁴).
@@ -31,19 +32,80 @@ impl PairGroup {
     }
 }
 
-/// A neighbour list's pairs in groups of four per row (see the module's doc).
+/// A neighbour list's pairs in groups of four per row (see the module's doc), with what the
+/// pass that builds them computes on the way: each row's density sum and, when asked, the
+/// viscosity kernel's Laplacian of each pair.
 #[derive(Debug, Default)]
 pub(crate) struct PairGroups {
     /// Row `i`'s groups are `groups[starts[i]..starts[i + 1]]`.
     starts: Vec<usize>,
     groups: Vec<PairGroup>,
+    /// `∇²W_visc(r_ij)` of each group's pairs (1/m⁵), zero in the padding lanes; empty when
+    /// no viscosity kernel was given.
+    laplacians: Vec<Vec4>,
+    /// Row `i`'s `m_i W(0) + Σ_j m_j W_ij` (kg/m³), added in the row's order.
+    kernel_sums: Vec<f32>,
+}
+
+/// What [`fill`] writes: the groups, their Laplacians and the rows' kernel sums of a range of
+/// rows.
+struct FillOut<'a> {
+    groups: &'a mut [PairGroup],
+    laplacians: &'a mut [Vec4],
+    kernel_sums: &'a mut [f32],
+}
+
+impl FillOut<'_> {
+    /// The outputs of the rows before `row` (whose first group is `group`) and of the rest.
+    fn split_at(self, row: usize, group: usize) -> (Self, Self) {
+        let (left_groups, right_groups) = self.groups.split_at_mut(group);
+        let (left_laplacians, right_laplacians) = if self.laplacians.is_empty() {
+            (&mut [][..], &mut [][..])
+        } else {
+            self.laplacians.split_at_mut(group)
+        };
+        let (left_sums, right_sums) = self.kernel_sums.split_at_mut(row);
+        (
+            FillOut {
+                groups: left_groups,
+                laplacians: left_laplacians,
+                kernel_sums: left_sums,
+            },
+            FillOut {
+                groups: right_groups,
+                laplacians: right_laplacians,
+                kernel_sums: right_sums,
+            },
+        )
+    }
+}
+
+/// What [`fill`] reads: the kernels it evaluates at each pair's distance, the packed `(x, m)`
+/// records, the list and the groups' row starts.
+#[derive(Clone, Copy)]
+struct FillIn<'a> {
+    cubic: &'a ScaledCubic,
+    /// `cubic`'s value at zero, the self term of a kernel sum.
+    self_value: f32,
+    viscosity: Option<&'a Viscosity>,
+    records: &'a [Vec4],
+    list: &'a NeighborList,
+    starts: &'a [usize],
 }
 
 impl PairGroups {
     /// Rebuilds the groups of `list` with `m_j ∇W_ij` from the packed `(x, m)` records,
     /// reusing the buffers: each lane's gradient is bit for bit `kernel.gradient(x_i − x_j)
-    /// * m_j`.
-    pub(crate) fn rebuild(&mut self, list: &NeighborList, kernel: &ScaledCubic, records: &[Vec4]) {
+    /// * m_j`. Each row's kernel sum `m_i W(0) + Σ_j m_j W_ij` is added one pair at a time in
+    /// the row's order, bit for bit `lanes::add_packed_kernel_terms` from `m_i W(0)`; with
+    /// `viscosity`, each pair's `∇²W_visc` is kept too.
+    pub(crate) fn rebuild(
+        &mut self,
+        list: &NeighborList,
+        kernel: &ScaledCubic,
+        viscosity: Option<&Viscosity>,
+        records: &[Vec4],
+    ) {
         let rows = list.len();
         let offsets = list.offsets();
         self.starts.resize(rows + 1, 0);
@@ -51,15 +113,25 @@ impl PairGroups {
         for i in 0..rows {
             self.starts[i + 1] = self.starts[i] + (offsets[i + 1] - offsets[i]).div_ceil(4);
         }
-        self.groups.resize(self.starts[rows], PairGroup::default());
-        fill(
-            kernel,
+        let n_groups = self.starts[rows];
+        self.groups.resize(n_groups, PairGroup::default());
+        self.laplacians
+            .resize(if viscosity.is_some() { n_groups } else { 0 }, Vec4::ZERO);
+        self.kernel_sums.resize(rows, 0.0);
+        let input = FillIn {
+            cubic: kernel,
+            self_value: kernel.value(Vec3::ZERO),
+            viscosity,
             records,
             list,
-            &self.starts,
-            0..rows,
-            &mut self.groups,
-        );
+            starts: &self.starts,
+        };
+        let out = FillOut {
+            groups: &mut self.groups,
+            laplacians: &mut self.laplacians,
+            kernel_sums: &mut self.kernel_sums,
+        };
+        fill(input, 0..rows, out);
     }
 
     /// The groups of row `i`.
@@ -67,53 +139,83 @@ impl PairGroups {
     pub(crate) fn row(&self, i: usize) -> &[PairGroup] {
         &self.groups[self.starts[i]..self.starts[i + 1]]
     }
+
+    /// The Laplacians of row `i`'s groups, one `Vec4` per group (empty if the last rebuild
+    /// had no viscosity kernel).
+    #[inline(always)]
+    pub(crate) fn laplacian_row(&self, i: usize) -> &[Vec4] {
+        self.laplacians
+            .get(self.starts[i]..self.starts[i + 1])
+            .unwrap_or(&[])
+    }
+
+    /// Row `i`'s `m_i W(0) + Σ_j m_j W_ij` (kg/m³).
+    #[inline(always)]
+    pub(crate) fn kernel_sum(&self, i: usize) -> f32 {
+        self.kernel_sums[i]
+    }
 }
 
-/// Fills the groups of rows `rows` (`out` being their part of the groups), splitting the
-/// work with `rayon::join`, without allocating.
-fn fill(
-    kernel: &ScaledCubic,
-    records: &[Vec4],
-    list: &NeighborList,
-    starts: &[usize],
-    rows: std::ops::Range<usize>,
-    out: &mut [PairGroup],
-) {
+/// Fills the groups, Laplacians and kernel sums of rows `rows` (`out` being their part of
+/// them), splitting the work with `rayon::join`, without allocating.
+fn fill(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
     const SEQUENTIAL: usize = 512;
     if rows.len() <= SEQUENTIAL {
-        let base = starts[rows.start];
-        for i in rows {
-            let x = records[i].truncate();
-            let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
-            let neighbors = list.neighbors(i);
-            let groups = &mut out[starts[i] - base..starts[i + 1] - base];
-            for (group, quad) in groups.iter_mut().zip(neighbors.chunks(4)) {
-                let mut j = [i as u32; 4];
-                j[..quad.len()].copy_from_slice(quad);
-                let [qx, qy, qz, m] = lanes4(j.map(|j| records[j as usize]));
-                let [gx, gy, gz] = kernel.gradients4(px - qx, py - qy, pz - qz);
-                // Padding lanes (the row's own particle) get a zero gradient.
-                let real = glam::BVec4A::from_array([
-                    true,
-                    quad.len() > 1,
-                    quad.len() > 2,
-                    quad.len() > 3,
-                ]);
-                let lane = |g: Vec4| Vec4::select(real, g * m, Vec4::ZERO);
-                *group = PairGroup {
-                    mass_gradient: [lane(gx), lane(gy), lane(gz)],
-                    neighbors: j,
-                };
-            }
-        }
+        fill_rows(input, rows, out);
         return;
     }
     let mid = rows.start + rows.len() / 2;
-    let (left, right) = out.split_at_mut(starts[mid] - starts[rows.start]);
+    let starts = input.starts;
+    let (left, right) = out.split_at(mid - rows.start, starts[mid] - starts[rows.start]);
     rayon::join(
-        || fill(kernel, records, list, starts, rows.start..mid, left),
-        || fill(kernel, records, list, starts, mid..rows.end, right),
+        || fill(input, rows.start..mid, left),
+        || fill(input, mid..rows.end, right),
     );
+}
+
+/// [`fill`] of a range of rows, on this thread.
+fn fill_rows(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
+    let FillIn {
+        records,
+        list,
+        starts,
+        ..
+    } = input;
+    let (base, first_row) = (starts[rows.start], rows.start);
+    for i in rows {
+        let record = records[i];
+        let x = record.truncate();
+        let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
+        let group_range = starts[i] - base..starts[i + 1] - base;
+        let mut sum = record.w * input.self_value;
+        for (k, quad) in list.neighbors(i).chunks(4).enumerate() {
+            let mut j = [i as u32; 4];
+            j[..quad.len()].copy_from_slice(quad);
+            let [qx, qy, qz, m] = lanes4(j.map(|j| records[j as usize]));
+            let (rx, ry, rz) = (px - qx, py - qy, pz - qz);
+            let r2 = rx * rx + ry * ry + rz * rz;
+            let [gx, gy, gz] = input.cubic.gradients4(rx, ry, rz);
+            // Padding lanes (the row's own particle) get a zero gradient and Laplacian, and
+            // add nothing to the sum.
+            let real =
+                glam::BVec4A::from_array([true, quad.len() > 1, quad.len() > 2, quad.len() > 3]);
+            let lane = |g: Vec4| Vec4::select(real, g * m, Vec4::ZERO);
+            let group = group_range.start + k;
+            out.groups[group] = PairGroup {
+                mass_gradient: [lane(gx), lane(gy), lane(gz)],
+                neighbors: j,
+            };
+            if let Some(viscosity) = input.viscosity {
+                out.laplacians[group] =
+                    Vec4::select(real, viscosity.laplacian_r2_x4(r2), Vec4::ZERO);
+            }
+            let terms = (m * input.cubic.values4(r2)).to_array();
+            for term in &terms[..quad.len()] {
+                sum += term;
+            }
+        }
+        out.kernel_sums[i - first_row] = sum;
+    }
 }
 
 /// The sum of a `Vec4`'s lanes in a fixed order, `(l0 + l1) + (l2 + l3)`.
@@ -131,12 +233,13 @@ pub(crate) fn lane_sum3(x: Vec4, y: Vec4, z: Vec4) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::lanes::add_packed_kernel_terms;
     use crate::solver::records::pack_with_weights;
-    use springsph_kernels::{Poly6, SmoothingKernel};
+    use springsph_kernels::{KernelLaplacian, Poly6, SmoothingKernel};
     use springsph_neighbors::NeighborSearch;
 
     #[test]
-    fn groups_hold_each_pair_once_with_its_mass_gradient_and_zero_padding() {
+    fn groups_hold_each_pair_once_with_its_mass_gradient_laplacian_and_zero_padding() {
         let h = 0.05;
         // A jittered cloud whose rows have every remainder modulo four.
         let points: Vec<Vec3> = (0..600)
@@ -159,36 +262,63 @@ mod tests {
         pack_with_weights(&points, &masses, &mut records);
         let poly6 = Poly6::new(h).unwrap();
         let kernel = ScaledCubic::matching(&poly6, h, h / 2.0).unwrap();
+        let viscosity = Viscosity::new(h).unwrap();
         let mut groups = PairGroups::default();
-        groups.rebuild(list, &kernel, &records);
+        groups.rebuild(list, &kernel, Some(&viscosity), &records);
         let mut remainders = [false; 4];
         for i in 0..points.len() {
             let row = list.neighbors(i);
             remainders[row.len() % 4] = true;
-            let lanes: Vec<(u32, Vec3)> = groups
+            let lanes: Vec<(u32, Vec3, f32)> = groups
                 .row(i)
                 .iter()
-                .flat_map(|g| {
+                .zip(groups.laplacian_row(i))
+                .flat_map(|(g, l)| {
                     let [gx, gy, gz] = g.mass_gradient.map(|v| v.to_array());
-                    (0..4).map(move |k| (g.neighbors[k], Vec3::new(gx[k], gy[k], gz[k])))
+                    let l = l.to_array();
+                    (0..4).map(move |k| (g.neighbors[k], Vec3::new(gx[k], gy[k], gz[k]), l[k]))
                 })
                 .collect();
             assert_eq!(lanes.len(), row.len().div_ceil(4) * 4);
-            for (k, &(j, g)) in lanes.iter().enumerate() {
+            for (k, &(j, g, l)) in lanes.iter().enumerate() {
                 if k < row.len() {
                     assert_eq!(j, row[k]);
                     let j = j as usize;
-                    let expected = kernel.gradient(points[i] - points[j]) * masses[j];
+                    let r = points[i] - points[j];
+                    let expected = kernel.gradient(r) * masses[j];
                     assert_eq!(g.to_array(), expected.to_array(), "pair ({i}, {j})");
+                    assert_eq!(
+                        l.to_bits(),
+                        viscosity.laplacian(r).to_bits(),
+                        "pair ({i}, {j})"
+                    );
                 } else {
-                    assert_eq!((j as usize, g), (i, Vec3::ZERO));
+                    assert_eq!((j as usize, g, l), (i, Vec3::ZERO, 0.0));
                 }
             }
+            // The kernel sum is the one-pair-at-a-time sum from the self term, bit for bit.
+            let expected = add_packed_kernel_terms(
+                masses[i] * kernel.value(Vec3::ZERO),
+                &kernel,
+                points[i],
+                row,
+                &records,
+            );
+            assert_eq!(
+                groups.kernel_sum(i).to_bits(),
+                expected.to_bits(),
+                "row {i}"
+            );
         }
         assert_eq!(
             remainders, [true; 4],
             "rows of every remainder were checked"
         );
+        // Without a viscosity kernel no Laplacians are kept; the rest is the same.
+        let sums: Vec<f32> = (0..points.len()).map(|i| groups.kernel_sum(i)).collect();
+        groups.rebuild(list, &kernel, None, &records);
+        assert!((0..points.len()).all(|i| groups.laplacian_row(i).is_empty()));
+        assert!((0..points.len()).all(|i| groups.kernel_sum(i).to_bits() == sums[i].to_bits()));
     }
 
     #[test]

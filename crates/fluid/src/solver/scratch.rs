@@ -56,6 +56,9 @@ pub(crate) struct IisphScratch {
     /// The fluid pairs in groups of four with `m_j ∇W_ij` by lanes: computed once per step,
     /// read by the set-up and every iteration.
     pub(crate) pairs: PairGroups,
+    /// `(v, m/ρ)` of each particle (m/s, m³), what the viscosity reads of a neighbour, loaded
+    /// four at a time as lanes.
+    pub(crate) velocity_volume: Vec<Vec4>,
     /// `p/ρ²` of the current iterate.
     pub(crate) pressure_over_density2: Vec<f32>,
 }
