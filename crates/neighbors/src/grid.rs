@@ -266,6 +266,10 @@ pub(crate) struct BucketTable {
     /// `sorted_index`).
     sorted_rank: Vec<u32>,
     buckets: Vec<u32>,
+    /// Whether the set is stored in cell order in a dense table: the stable sort then keeps
+    /// every particle in place (`sorted_index[k] = k`), and a gather, which visits the cells
+    /// in ascending order, finds its neighbours in ascending order.
+    in_cell_order: bool,
 }
 
 /// Most fine-cell rows a dense query scans.
@@ -391,9 +395,13 @@ impl BucketTable {
         // scatter that decrements each end down to the bucket's start.
         self.starts.clear();
         self.starts.resize(table_len + 1, 0);
+        let (mut previous, mut ordered) = (0, true);
         for &b in &buckets {
             self.starts[b as usize] += 1;
+            ordered &= b >= previous;
+            previous = b;
         }
+        self.in_cell_order = ordered && mode == Mode::Dense;
         let mut running = 0u32;
         for s in self.starts.iter_mut() {
             running += *s;
@@ -452,9 +460,11 @@ impl BucketTable {
     /// `query` is `p`'s cell and reachable rows ([`GridGeometry::query_point`]). `out` is grown
     /// as needed; entries past `used` are scratch. The append is branch-free: every candidate
     /// is written and the cursor advances only for hits.
+    /// `range_scan` is the distance test of one candidate range ([`four_lane_range_scan`] or a
+    /// wider one).
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    pub(crate) fn gather(
+    pub(crate) fn gather<S: RangeScan>(
         &self,
         g: &GridGeometry,
         p: Vec3,
@@ -463,6 +473,7 @@ impl BucketTable {
         scratch: &mut QueryScratch,
         out: &mut Vec<u32>,
         used: &mut usize,
+        range_scan: &S,
     ) {
         match self.mode {
             Mode::Dense => {
@@ -470,7 +481,7 @@ impl BucketTable {
                 let ranges = query.rows[..query.rows_len]
                     .iter()
                     .map(|&(first, last)| (starts[first] as usize, starts[last] as usize));
-                self.scan(g, p, ranges, skip, out, used);
+                self.scan(g, p, ranges, skip, out, used, range_scan);
             }
             Mode::Hashed { .. } => {
                 let c = coarse(query.cell);
@@ -481,9 +492,15 @@ impl BucketTable {
                 let ranges = scratch.ranges[..scratch.len]
                     .iter()
                     .map(|&(s, e)| (s as usize, e as usize));
-                self.scan(g, p, ranges, skip, out, used);
+                self.scan(g, p, ranges, skip, out, used, range_scan);
             }
         }
+    }
+
+    /// Whether [`gather`](Self::gather) and [`gather_forward`](Self::gather_forward) give
+    /// ascending indices without sorting (the set is stored in cell order, in a dense table).
+    pub(crate) fn gathers_ascending(&self) -> bool {
+        self.in_cell_order
     }
 
     /// Whether the table is one bucket per cell (so [`gather_forward`](Self::gather_forward)
@@ -496,8 +513,9 @@ impl BucketTable {
     /// the candidates after particle `i` in bucket order (its own cell's later particles and
     /// the rows of later cells): each pair is found once, by the particle that sorts first,
     /// and [`NeighborList::symmetrize_from`](crate::list::NeighborList) adds the other half.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
-    pub(crate) fn gather_forward(
+    pub(crate) fn gather_forward<S: RangeScan>(
         &self,
         g: &GridGeometry,
         p: Vec3,
@@ -505,6 +523,7 @@ impl BucketTable {
         query: &QueryPoint,
         out: &mut Vec<u32>,
         used: &mut usize,
+        range_scan: &S,
     ) {
         debug_assert!(self.is_dense());
         let starts = &self.starts;
@@ -521,12 +540,13 @@ impl BucketTable {
                 };
                 (start, starts[last] as usize)
             });
-        self.scan(g, p, ranges, u32::MAX, out, used);
+        self.scan(g, p, ranges, u32::MAX, out, used, range_scan);
     }
 
     /// The distance test over candidate ranges of the sorted arrays.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn scan(
+    fn scan<S: RangeScan>(
         &self,
         g: &GridGeometry,
         p: Vec3,
@@ -534,30 +554,90 @@ impl BucketTable {
         skip: u32,
         out: &mut Vec<u32>,
         used: &mut usize,
+        range_scan: &S,
     ) {
-        let candidates: usize = ranges.clone().map(|(s, e)| e - s).sum();
-        if out.len() < *used + candidates {
-            out.resize(2 * (*used + candidates), 0);
-        }
-        let radius2 = g.radius2;
-        // A local slice of exactly the room needed, so the loop keeps its pointer and bound
-        // in registers instead of reloading the `Vec` after every store.
-        let room = &mut out[*used..*used + candidates];
-        let [xs, ys, zs] = &self.sorted_xyz;
-        let mut write = 0;
+        // The non-empty ranges (at most 27: a hashed query's coarse cells), then their total.
+        let mut kept = [(0usize, 0usize); MAX_RANGES];
+        let mut count = 0;
         for (start, end) in ranges {
-            write = scan_range(
-                p,
-                radius2,
-                skip,
-                [&xs[start..end], &ys[start..end], &zs[start..end]],
-                &self.sorted_index[start..end],
-                room,
-                write,
-            );
+            kept[count] = (start, end);
+            count += usize::from(end > start);
         }
-        *used += write;
+        let kept = &kept[..count];
+        let candidates: usize = kept.iter().map(|&(s, e)| e - s).sum();
+        if out.len() < *used + candidates + SCAN_SLACK {
+            out.resize(2 * (*used + candidates) + SCAN_SLACK, 0);
+        }
+        let [xs, ys, zs] = &self.sorted_xyz;
+        let query = RangeQuery {
+            p,
+            radius2: g.radius2,
+            skip,
+            xyz: [xs, ys, zs],
+            ids: &self.sorted_index,
+        };
+        *used += range_scan(
+            &query,
+            kept,
+            &mut out[*used..*used + candidates + SCAN_SLACK],
+        );
     }
+}
+
+/// Most candidate ranges of one query: a hashed query's 27 coarse cells (a dense one has
+/// at most [`ROWS`] rows).
+const MAX_RANGES: usize = 27;
+
+/// Entries a range scan may write past its returned end (scratch the caller provides).
+pub(crate) const SCAN_SLACK: usize = 8;
+
+/// One query point against one table: what a range scan reads.
+#[derive(Clone, Copy)]
+pub(crate) struct RangeQuery<'a> {
+    /// The query point.
+    pub(crate) p: Vec3,
+    /// The squared search radius, in the `f32` of the distance test.
+    pub(crate) radius2: f32,
+    /// The index never kept (the query itself in a self-search, else `u32::MAX`).
+    pub(crate) skip: u32,
+    /// The table's sorted coordinates by axis and original indices, whole.
+    pub(crate) xyz: [&'a [f32]; 3],
+    pub(crate) ids: &'a [u32],
+}
+
+/// The distance test of one query's candidate ranges: writes the indices of the candidates
+/// of `ranges` (of the query's sorted arrays, in order) closer than the radius (and not
+/// `skip`) to `room` from 0 on, in order, and returns how many; it may write up to
+/// [`SCAN_SLACK`] entries past them. [`four_lane_range_scan`], or a wider one the caller
+/// picked for the processor.
+pub(crate) trait RangeScan:
+    Fn(&RangeQuery<'_>, &[(usize, usize)], &mut [u32]) -> usize
+{
+}
+
+impl<F: Fn(&RangeQuery<'_>, &[(usize, usize)], &mut [u32]) -> usize> RangeScan for F {}
+
+/// The portable range scan: [`scan_range`] of each range, four candidates at a time.
+#[inline(always)]
+pub(crate) fn four_lane_range_scan(
+    query: &RangeQuery<'_>,
+    ranges: &[(usize, usize)],
+    room: &mut [u32],
+) -> usize {
+    let [xs, ys, zs] = query.xyz;
+    let mut write = 0;
+    for &(start, end) in ranges {
+        write = scan_range(
+            query.p,
+            query.radius2,
+            query.skip,
+            [&xs[start..end], &ys[start..end], &zs[start..end]],
+            &query.ids[start..end],
+            room,
+            write,
+        );
+    }
+    write
 }
 
 /// Appends the `ids` of the candidates at `xyz` strictly closer than `√radius2` to `p` (and
@@ -566,7 +646,7 @@ impl BucketTable {
 /// [`distance2`] rounds one pair (the same operations in the same order), then kept or not
 /// lane by lane; the rest one by one.
 #[inline(always)]
-fn scan_range(
+pub(crate) fn scan_range(
     p: Vec3,
     radius2: f32,
     skip: u32,
@@ -602,11 +682,60 @@ fn scan_range(
 }
 
 #[cfg(test)]
-mod lane_tests {
+pub(crate) mod lane_tests {
     use super::*;
     use proptest::prelude::*;
 
+    #[test]
+    fn a_table_knows_when_its_set_is_in_cell_order() {
+        // A 10 × 10 × 5 lattice of spacing 0.05 m, stored in a scrambled order.
+        let points: Vec<Vec3> = (0..500)
+            .map(|k| {
+                let k = (k * 7) % 500;
+                Vec3::new((k % 10) as f32, (k / 10 % 10) as f32, (k / 100) as f32) * 0.05
+            })
+            .collect();
+        let g = GridGeometry::enclosing(&[&points], 0.1).unwrap();
+        let mut table = BucketTable::default();
+        table.rebuild(&g, &points);
+        assert!(!table.gathers_ascending());
+        let sorted: Vec<Vec3> = table
+            .sorted_indices()
+            .iter()
+            .map(|&i| points[i as usize])
+            .collect();
+        table.rebuild(&g, &sorted);
+        assert!(table.gathers_ascending());
+        assert!(table
+            .sorted_indices()
+            .iter()
+            .enumerate()
+            .all(|(k, &i)| k == i as usize));
+    }
+
     /// The one-pair form `scan_range` must equal, candidate for candidate.
+    /// Candidates on the sphere of `radius` around `p`, one per direction, each radius scaled by
+    /// a factor the given number of ulps from 1: the distance test's `<` is decided by the
+    /// last bit of the rounding.
+    pub(crate) fn sphere_candidates(p: Vec3, radius: f32, dirs: &[([f32; 3], i32)]) -> Vec<Vec3> {
+        dirs.iter()
+            .map(|&(d, ulps)| {
+                let d = Vec3::from_array(d).normalize_or(Vec3::X);
+                let scale = f32::from_bits((1.0f32.to_bits() as i32 + ulps) as u32);
+                p + d * (radius * scale)
+            })
+            .collect()
+    }
+
+    /// The points' coordinates as one array per axis, as a table stores them.
+    pub(crate) fn by_axis(points: &[Vec3]) -> [Vec<f32>; 3] {
+        [
+            points.iter().map(|q| q.x).collect(),
+            points.iter().map(|q| q.y).collect(),
+            points.iter().map(|q| q.z).collect(),
+        ]
+    }
+
     fn scan_one_by_one(p: Vec3, radius2: f32, skip: u32, points: &[Vec3], ids: &[u32]) -> Vec<u32> {
         points
             .iter()
@@ -628,20 +757,9 @@ mod lane_tests {
             skip in 0u32..24,
         ) {
             let p = Vec3::from_array(centre);
-            let points: Vec<Vec3> = dirs
-                .iter()
-                .map(|&(d, ulps)| {
-                    let d = Vec3::from_array(d).normalize_or(Vec3::X);
-                    let scale = f32::from_bits((1.0f32.to_bits() as i32 + ulps) as u32);
-                    p + d * (radius * scale)
-                })
-                .collect();
+            let points = sphere_candidates(p, radius, &dirs);
             let ids: Vec<u32> = (0..points.len() as u32).collect();
-            let xyz: [Vec<f32>; 3] = [
-                points.iter().map(|q| q.x).collect(),
-                points.iter().map(|q| q.y).collect(),
-                points.iter().map(|q| q.z).collect(),
-            ];
+            let xyz = by_axis(&points);
             let radius2 = radius * radius;
             let mut room = vec![u32::MAX; points.len() + 1];
             room[0] = 7;

@@ -72,6 +72,8 @@ mod grid;
 mod list;
 mod permutation;
 mod points;
+#[cfg(target_arch = "x86_64")]
+mod scan8;
 mod search;
 
 pub use brute::brute_force;

@@ -3,7 +3,7 @@
 use crate::chunks::{ChunkBuffer, ChunkSet, CHUNK};
 use crate::error::SearchError;
 use crate::filter::PairFilter;
-use crate::grid::{BucketTable, GridGeometry};
+use crate::grid::{four_lane_range_scan, BucketTable, GridGeometry, RangeQuery, RangeScan};
 use crate::list::NeighborList;
 use crate::permutation::Permutation;
 use crate::points::distance2;
@@ -521,76 +521,21 @@ impl NeighborSearch {
         // into candidates does not: completing both of its lists cost more than the half it
         // saved (the search of a 30³ block on 2 threads, 8.4–8.7 against 8.0–8.2 ms).
         let half_self = !into_candidates && sets[q].table.is_dense();
+        let job = QueryJob {
+            q,
+            targets,
+            slots,
+            half_self,
+            radius2,
+            geometry,
+            sets,
+            positions,
+        };
         self.chunks[..n_chunks]
             .par_iter_mut()
             .zip(query.par_chunks(CHUNK))
             .enumerate()
-            .for_each(|(c, (chunk, points))| {
-                for buffer in &mut chunk.buffers[..slots] {
-                    buffer.counts.clear();
-                    buffer.used = 0;
-                }
-                let (scanned, exact) = chunk.buffers[..slots].split_at_mut(targets.len());
-                let mut scratch: [crate::grid::QueryScratch; MAX_DIRECT_TARGETS] =
-                    Default::default();
-                let mut point = crate::grid::QueryPoint::default();
-                for (k, &p) in points.iter().enumerate() {
-                    let i = (c * CHUNK + k) as u32;
-                    geometry.query_point(p, &mut point);
-                    for (slot, (&t, buffer)) in targets.iter().zip(scanned.iter_mut()).enumerate() {
-                        let same_set = q == t;
-                        let skip = if same_set { i } else { u32::MAX };
-                        let start = buffer.used;
-                        let mut end = start;
-                        if same_set && half_self {
-                            sets[t].table.gather_forward(
-                                geometry,
-                                p,
-                                i,
-                                &point,
-                                &mut buffer.indices,
-                                &mut end,
-                            );
-                        } else {
-                            sets[t].table.gather(
-                                geometry,
-                                p,
-                                &point,
-                                skip,
-                                &mut scratch[slot.min(MAX_DIRECT_TARGETS - 1)],
-                                &mut buffer.indices,
-                                &mut end,
-                            );
-                        }
-                        let found = &mut buffer.indices[start..end];
-                        if !found.is_sorted() {
-                            found.sort_unstable();
-                        }
-                        if same_set {
-                            if let Some(filter) = &sets[q].filter {
-                                end = remove_sorted(
-                                    &mut buffer.indices,
-                                    start,
-                                    end,
-                                    filter.excluded(i),
-                                );
-                            }
-                        }
-                        buffer.used = end;
-                        buffer.counts.push((end - start) as u32);
-                        if let Some(kept) = exact.get_mut(slot) {
-                            let row = &buffer.indices[start..end];
-                            let from = kept.used;
-                            if kept.indices.len() < from + row.len() {
-                                kept.indices.resize(2 * (from + row.len()), 0);
-                            }
-                            kept.used =
-                                keep_within(p, row, positions[t], radius2, &mut kept.indices, from);
-                            kept.counts.push((kept.used - from) as u32);
-                        }
-                    }
-                }
-            });
+            .for_each(|(c, (chunk, points))| query_chunk(&job, c, chunk, points));
         let n_sets = self.sets.len();
         let chunks = &self.chunks[..n_chunks];
         let starts = &mut self.chunk_starts;
@@ -666,6 +611,114 @@ pub fn cell_order_of(positions: &[Vec3], radius: f32) -> Result<Permutation, Sea
     let mut table = BucketTable::default();
     table.rebuild(&geometry, positions);
     Permutation::from_new_to_old(table.sorted_indices().to_vec())
+}
+
+/// What every chunk of one query set's scan reads.
+struct QueryJob<'a> {
+    q: usize,
+    targets: &'a [usize],
+    slots: usize,
+    half_self: bool,
+    radius2: f32,
+    geometry: &'a GridGeometry,
+    sets: &'a [PointSet],
+    positions: &'a [&'a [Vec3]],
+}
+
+/// The scan of chunk `c` of the query set (its particles `points`) into `chunk`'s buffers,
+/// compiled for AVX2 too and run so where the processor has it (picked once, at run time),
+/// with the eight-lane range scan there and the four-lane one elsewhere: the same lists.
+#[multiversion::multiversion(targets("x86_64+avx+avx2+popcnt"))]
+fn query_chunk(job: &QueryJob<'_>, c: usize, chunk: &mut ChunkSet, points: &[Vec3]) {
+    multiversion::target::match_target! {
+        "x86_64+avx2" => {
+            let range_scan = |query: &RangeQuery<'_>, ranges: &[(usize, usize)], room: &mut [u32]| {
+                crate::scan8::scan_ranges_avx2(query, ranges, room)
+            };
+            query_chunk_with(job, c, chunk, points, &range_scan);
+        }
+        _ => query_chunk_with(job, c, chunk, points, &four_lane_range_scan),
+    }
+}
+
+/// [`query_chunk`] with the range scan `range_scan`.
+#[inline(always)]
+fn query_chunk_with<S: RangeScan>(
+    job: &QueryJob<'_>,
+    c: usize,
+    chunk: &mut ChunkSet,
+    points: &[Vec3],
+    range_scan: &S,
+) {
+    let QueryJob {
+        q,
+        targets,
+        slots,
+        half_self,
+        radius2,
+        geometry,
+        sets,
+        positions,
+    } = *job;
+    for buffer in &mut chunk.buffers[..slots] {
+        buffer.counts.clear();
+        buffer.used = 0;
+    }
+    let (scanned, exact) = chunk.buffers[..slots].split_at_mut(targets.len());
+    let mut scratch: [crate::grid::QueryScratch; MAX_DIRECT_TARGETS] = Default::default();
+    let mut point = crate::grid::QueryPoint::default();
+    for (k, &p) in points.iter().enumerate() {
+        let i = (c * CHUNK + k) as u32;
+        geometry.query_point(p, &mut point);
+        for (slot, (&t, buffer)) in targets.iter().zip(scanned.iter_mut()).enumerate() {
+            let same_set = q == t;
+            let skip = if same_set { i } else { u32::MAX };
+            let start = buffer.used;
+            let mut end = start;
+            if same_set && half_self {
+                sets[t].table.gather_forward(
+                    geometry,
+                    p,
+                    i,
+                    &point,
+                    &mut buffer.indices,
+                    &mut end,
+                    range_scan,
+                );
+            } else {
+                sets[t].table.gather(
+                    geometry,
+                    p,
+                    &point,
+                    skip,
+                    &mut scratch[slot.min(MAX_DIRECT_TARGETS - 1)],
+                    &mut buffer.indices,
+                    &mut end,
+                    range_scan,
+                );
+            }
+            let found = &mut buffer.indices[start..end];
+            if !sets[t].table.gathers_ascending() && !found.is_sorted() {
+                found.sort_unstable();
+            }
+            if same_set {
+                if let Some(filter) = &sets[q].filter {
+                    end = remove_sorted(&mut buffer.indices, start, end, filter.excluded(i));
+                }
+            }
+            buffer.used = end;
+            buffer.counts.push((end - start) as u32);
+            if let Some(kept) = exact.get_mut(slot) {
+                let row = &buffer.indices[start..end];
+                let from = kept.used;
+                if kept.indices.len() < from + row.len() {
+                    kept.indices.resize(2 * (from + row.len()), 0);
+                }
+                kept.used = keep_within(p, row, positions[t], radius2, &mut kept.indices, from);
+                kept.counts.push((kept.used - from) as u32);
+            }
+        }
+    }
 }
 
 /// Copies the candidates `row` strictly closer than `√radius2` to `p` into `out` from

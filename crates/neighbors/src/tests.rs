@@ -305,6 +305,26 @@ proptest! {
         prop_assert_eq!(run(1), run(2));
     }
 
+    /// Sets stored in cell order are gathered without sorting (the table knows they are in
+    /// order): their lists must still be the oracle's, ascending, alone and beside a second set
+    /// in cell order and a third not.
+    #[test]
+    fn sets_in_cell_order_match_brute_force(
+        a in cloud(300, 1.0, 0.1),
+        b in cloud(200, 1.0, 0.1),
+        c in cloud(100, 1.0, 0.1),
+        radius in 0.05f32..0.2,
+    ) {
+        let in_cell_order = |points: &[Vec3]| {
+            let mut sorted = points.to_vec();
+            cell_order_of(points, radius).unwrap().apply_all(&mut [&mut sorted]).unwrap();
+            sorted
+        };
+        let (a, b) = (in_cell_order(&a), in_cell_order(&b));
+        check_against_oracle(std::slice::from_ref(&a), radius, &[None])?;
+        check_against_oracle(&[a, b, c], radius, &[None, None, None])?;
+    }
+
     #[test]
     fn cell_order_permutation_keeps_neighbour_sets(points in cloud(300, 1.0, 0.1)) {
         let mut search = NeighborSearch::new(0.1).unwrap();

@@ -208,6 +208,7 @@ struct Context<'a> {
 /// out of the walls, and that stiff explicit spring (`c²/d` scale) is unstable at the steps
 /// IISPH takes (measured: still water in `hydrostatic` moved at up to 0.5 m/s with it at a
 /// 4 ms step, 0.15 m/s without).
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn non_pressure_accelerations(
     ctx: &Context<'_>,
     state: &mut FluidState,
@@ -289,6 +290,7 @@ fn non_pressure_accelerations(
 
 /// Densities with the solver's kernel: `ρ_i = Σ_j m_j W_ij` (self included, the pair groups'
 /// kernel sums) plus walls `ρ0_i V_b` and partners `ψ'_b`; and each particle's `(v, m/ρ)`.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn densities(
     ctx: &Context<'_>,
     state: &mut FluidState,
@@ -338,6 +340,7 @@ fn densities(
 
 /// Advected velocities, the fluid pairs' mass-weighted gradients, source terms, boundary
 /// gradients and diagonals.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn setup(
     ctx: &Context<'_>,
     s: &FluidState,

@@ -174,6 +174,7 @@ fn fill(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
 }
 
 /// [`fill`] of a range of rows, on this thread.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn fill_rows(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
     let FillIn {
         records,

@@ -68,6 +68,7 @@ pub(crate) struct Walls<'a> {
 ///   rarefied particles cannot slip into a wall);
 ///
 /// clamped at zero: walls never pull.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn wall_density_and_pressure(
     params: &FluidParams,

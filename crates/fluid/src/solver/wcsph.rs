@@ -110,6 +110,7 @@ impl FluidSolver {
 /// Paper eq. 3 (`ρ_i = Σ_j m_j W`, self included, `W` poly6 with the paper's kernels) plus the
 /// walls' `ψ_b = ρ0_i V_b`, then eq. 4 (or Tait) for the pressure. `packed` is filled with
 /// the fluid's `(x, m)` for the sums (`records::pack_with_weights`).
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 #[allow(clippy::too_many_arguments)]
 fn density_and_pressure<D: LaneValue + Sync>(
     params: &FluidParams,
@@ -167,6 +168,7 @@ fn density_and_pressure<D: LaneValue + Sync>(
 /// the wall pressure (and friction, if `boundary_viscosity > 0`), and gravity, divided by the
 /// density: accelerations. A wall particle acts as mass `ψ_b = ρ0_i V_b` with its own density
 /// and pressure in the same symmetric form as a fluid neighbour.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 #[allow(clippy::too_many_arguments)]
 fn accelerations<G: LaneGradient>(
     params: &FluidParams,

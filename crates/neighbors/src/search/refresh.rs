@@ -163,6 +163,7 @@ impl NeighborSearch {
                             &mut scratch,
                             indices,
                             &mut end,
+                            &crate::grid::four_lane_range_scan,
                         );
                         let found = &mut indices[start..end];
                         if !found.is_sorted() {

@@ -1,0 +1,213 @@
+//! The distance test of a candidate range eight candidates at a time with AVX2, for x86-64
+//! processors that have it (the search picks it at run time; the default build stays
+//! portable). Each lane's squared distance is rounded exactly as
+//! [`distance2`](crate::points::distance2) rounds one pair (the same subtractions, products
+//! and sums in the same order, no fused multiply-add), so the lists are bit for bit those of
+//! the four-lane test, on any processor.
+//!
+//! The kept candidates are packed to the front of the eight lanes by a permutation looked up
+//! from the lanes' hit mask ([`PACK`]) and stored eight at a time, the cursor advancing by the
+//! number of hits: no per-candidate branch or store.
+
+use crate::grid::{scan_range, RangeQuery, SCAN_SLACK};
+use std::arch::x86_64::{
+    __m256, __m256i, _mm256_add_ps, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_cmpeq_epi32,
+    _mm256_movemask_ps, _mm256_mul_ps, _mm256_permutevar8x32_epi32, _mm256_set1_epi32,
+    _mm256_set1_ps, _mm256_sub_ps, _CMP_LT_OQ,
+};
+
+/// Lanes of one step.
+pub(crate) const LANES: usize = 8;
+
+// A step stores all eight lanes at the cursor: the callers' slack must hold them.
+const _: () = assert!(LANES <= SCAN_SLACK);
+
+/// For each 8-bit hit mask, the lanes of its set bits in ascending order, then zeros: the
+/// permutation that packs the hits to the front.
+const PACK: [[u32; LANES]; 256] = {
+    let mut table = [[0u32; LANES]; 256];
+    let mut mask = 0;
+    while mask < 256 {
+        let (mut lane, mut slot) = (0, 0);
+        while lane < LANES {
+            if (mask >> lane) & 1 == 1 {
+                table[mask][slot] = lane as u32;
+                slot += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+/// Eight consecutive values from `values[k..]` as one register.
+#[inline(always)]
+fn load8(values: &[f32], k: usize) -> __m256 {
+    let lanes: [f32; LANES] = values[k..k + LANES].try_into().expect("eight values");
+    bytemuck::cast(lanes)
+}
+
+/// Eight consecutive indices from `ids[k..]` as one register.
+#[inline(always)]
+fn load8_ids(ids: &[u32], k: usize) -> __m256i {
+    let lanes: [u32; LANES] = ids[k..k + LANES].try_into().expect("eight indices");
+    bytemuck::cast(lanes)
+}
+
+/// The range scan ([`RangeScan`](crate::grid::RangeScan)) of `query`'s candidate `ranges`,
+/// eight candidates at a time: a step may read up to seven candidates past a range's end
+/// (whose lanes it masks off) and writes [`LANES`] entries at the cursor, so `room` needs
+/// [`SCAN_SLACK`] entries past the candidates. The last candidates of the arrays, where eight
+/// cannot be loaded, go through the four-lane [`scan_range`].
+#[target_feature(enable = "avx,avx2,popcnt")]
+#[inline]
+pub(crate) fn scan_ranges_avx2(
+    query: &RangeQuery<'_>,
+    ranges: &[(usize, usize)],
+    room: &mut [u32],
+) -> usize {
+    let RangeQuery {
+        p,
+        radius2,
+        skip,
+        xyz: [xs, ys, zs],
+        ids,
+    } = *query;
+    let len = ids.len().min(xs.len()).min(ys.len()).min(zs.len());
+    let (px, py, pz) = (
+        _mm256_set1_ps(p.x),
+        _mm256_set1_ps(p.y),
+        _mm256_set1_ps(p.z),
+    );
+    let (r2, skip8) = (_mm256_set1_ps(radius2), _mm256_set1_epi32(skip as i32));
+    let mut write = 0;
+    for &(start, end) in ranges {
+        let mut k = start;
+        while k < end {
+            if k + LANES > len {
+                // The last candidates of the arrays: no eight to load.
+                write = scan_range(
+                    p,
+                    radius2,
+                    skip,
+                    [&xs[k..end], &ys[k..end], &zs[k..end]],
+                    &ids[k..end],
+                    room,
+                    write,
+                );
+                break;
+            }
+            let dx = _mm256_sub_ps(px, load8(xs, k));
+            let dy = _mm256_sub_ps(py, load8(ys, k));
+            let dz = _mm256_sub_ps(pz, load8(zs, k));
+            let d2 = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                _mm256_mul_ps(dz, dz),
+            );
+            let j = load8_ids(ids, k);
+            let inside = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d2, r2)) as u32;
+            let skipped =
+                _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(j, skip8))) as u32;
+            let in_range = if end - k < LANES {
+                (1u32 << (end - k)) - 1
+            } else {
+                0xff
+            };
+            let hits = inside & !skipped & in_range;
+            let order: __m256i = bytemuck::cast(PACK[hits as usize]);
+            let packed: [u32; LANES] = bytemuck::cast(_mm256_permutevar8x32_epi32(j, order));
+            room[write..write + LANES].copy_from_slice(&packed);
+            write += hits.count_ones() as usize;
+            k += LANES;
+        }
+    }
+    write
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{scan_ranges_avx2, PACK};
+    use crate::grid::lane_tests::{by_axis, sphere_candidates};
+    use crate::grid::{four_lane_range_scan, RangeQuery, SCAN_SLACK};
+    use crate::points::distance2;
+    use glam::Vec3;
+    use proptest::prelude::*;
+
+    #[test]
+    fn each_mask_packs_its_lanes_in_order() {
+        for (mask, order) in PACK.iter().enumerate() {
+            let lanes: Vec<u32> = (0..8).filter(|&l| (mask >> l) & 1 == 1).collect();
+            assert_eq!(&order[..lanes.len()], &lanes[..], "mask {mask:08b}");
+            assert!(order[lanes.len()..].iter().all(|&l| l == 0));
+        }
+    }
+
+    /// The eight-lane scan where the processor has AVX2, else `None` (the test then checks
+    /// only the four-lane scan against the one-pair test).
+    #[multiversion::multiversion(targets("x86_64+avx+avx2+popcnt"))]
+    fn eight_lane_scan(
+        query: &RangeQuery<'_>,
+        ranges: &[(usize, usize)],
+        room: &mut [u32],
+    ) -> Option<usize> {
+        multiversion::target::match_target! {
+            "x86_64+avx2" => Some(scan_ranges_avx2(query, ranges, room)),
+            _ => {
+                let _ = (query, ranges, room);
+                None
+            }
+        }
+    }
+
+    proptest! {
+        /// Candidates on a sphere of the radius, scaled by factors within a few ulps of 1 (so
+        /// the `<` test is decided by the last bit of the rounding), in ranges of every length
+        /// modulo eight, some reaching the arrays' end and some empty, with the query's own
+        /// index among them or not: the eight-lane scan keeps exactly what the four-lane scan
+        /// and the one-pair test keep, in order, and writes nothing past its slack.
+        #[test]
+        fn eight_lane_scan_keeps_what_the_one_pair_test_keeps(
+            centre in prop::array::uniform3(-10.0f32..10.0),
+            radius in 0.01f32..1.0,
+            dirs in prop::collection::vec((prop::array::uniform3(-1.0f32..1.0), -4i32..=4), 0..70),
+            cuts in prop::collection::vec(0usize..70, 0..8),
+            skip in 0u32..80,
+        ) {
+            let p = Vec3::from_array(centre);
+            let points = sphere_candidates(p, radius, &dirs);
+            let n = points.len();
+            // Ranges between sorted cut points, the last one reaching the end.
+            let mut cuts: Vec<usize> = cuts.into_iter().map(|c| c.min(n)).collect();
+            cuts.push(0);
+            cuts.push(n);
+            cuts.sort_unstable();
+            let ranges: Vec<(usize, usize)> = cuts.windows(2).map(|w| (w[0], w[1])).collect();
+            let ids: Vec<u32> = (0..n as u32).map(|k| k * 3 % 80).collect();
+            let xyz = by_axis(&points);
+            let query = RangeQuery {
+                p,
+                radius2: radius * radius,
+                skip,
+                xyz: [&xyz[0], &xyz[1], &xyz[2]],
+                ids: &ids,
+            };
+            let expected: Vec<u32> = ranges
+                .iter()
+                .flat_map(|&(s, e)| s..e)
+                .filter(|&k| distance2(p, points[k]) < radius * radius && ids[k] != skip)
+                .map(|k| ids[k])
+                .collect();
+            let mut four = vec![u32::MAX; n + SCAN_SLACK];
+            let kept = four_lane_range_scan(&query, &ranges, &mut four);
+            prop_assert_eq!(&four[..kept], &expected[..]);
+            // A sentinel after the slack must survive.
+            let mut eight = vec![u32::MAX; n + SCAN_SLACK + 1];
+            let (room, sentinel) = eight.split_at_mut(n + SCAN_SLACK);
+            if let Some(kept) = eight_lane_scan(&query, &ranges, room) {
+                prop_assert_eq!(&room[..kept], &expected[..]);
+            }
+            prop_assert_eq!(sentinel[0], u32::MAX);
+        }
+    }
+}
