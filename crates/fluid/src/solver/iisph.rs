@@ -114,6 +114,8 @@ impl FluidSolver {
         let mut run_start_error = f64::INFINITY;
         let mut relaxation = relaxation;
         let mut divergence = DivergenceGuard::new(max_density_error);
+        // Whether `scratch.pressure_acceleration` is that of the final pressures.
+        let mut accelerations_current = false;
         // Written by every update, read only from the first extrapolated one on.
         scratch
             .previous_pressure
@@ -128,8 +130,10 @@ impl FluidSolver {
             {
                 if weight != 1.0 {
                     // Keep the iterate whose compression met the tolerance rather than its
-                    // extrapolation, which no residual has checked.
+                    // extrapolation, which no residual has checked; its pressure
+                    // accelerations are the ones this iteration began with.
                     std::mem::swap(&mut scratch.pressure, &mut scratch.previous_pressure);
+                    accelerations_current = true;
                 }
                 break;
             }
@@ -153,7 +157,9 @@ impl FluidSolver {
                 run_start_error = error;
             }
         }
-        pressure_accelerations(&self.state, &mut scratch);
+        if !accelerations_current {
+            pressure_accelerations(&self.state, &mut scratch);
+        }
         lap.lap(&mut self.phase_times.pressure_solve);
 
         // Accelerations = non-pressure + pressure; the state keeps the final pressures.
