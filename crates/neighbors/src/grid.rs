@@ -497,10 +497,15 @@ impl BucketTable {
         }
     }
 
-    /// Whether [`gather`](Self::gather) and [`gather_forward`](Self::gather_forward) give
-    /// ascending indices without sorting (the set is stored in cell order, in a dense table).
-    pub(crate) fn gathers_ascending(&self) -> bool {
-        self.in_cell_order
+    /// Sorts `found`, one query's gather from this table, into ascending order, unless the
+    /// table's set is stored in cell order (then [`gather`](Self::gather) and
+    /// [`gather_forward`](Self::gather_forward) give ascending indices already) or it happens
+    /// to be.
+    #[inline]
+    pub(crate) fn sort_gathered(&self, found: &mut [u32]) {
+        if !self.in_cell_order && !found.is_sorted() {
+            found.sort_unstable();
+        }
     }
 
     /// Whether the table is one bucket per cell (so [`gather_forward`](Self::gather_forward)
@@ -698,14 +703,14 @@ pub(crate) mod lane_tests {
         let g = GridGeometry::enclosing(&[&points], 0.1).unwrap();
         let mut table = BucketTable::default();
         table.rebuild(&g, &points);
-        assert!(!table.gathers_ascending());
+        assert!(!table.in_cell_order);
         let sorted: Vec<Vec3> = table
             .sorted_indices()
             .iter()
             .map(|&i| points[i as usize])
             .collect();
         table.rebuild(&g, &sorted);
-        assert!(table.gathers_ascending());
+        assert!(table.in_cell_order);
         assert!(table
             .sorted_indices()
             .iter()
@@ -713,7 +718,6 @@ pub(crate) mod lane_tests {
             .all(|(k, &i)| k == i as usize));
     }
 
-    /// The one-pair form `scan_range` must equal, candidate for candidate.
     /// Candidates on the sphere of `radius` around `p`, one per direction, each radius scaled by
     /// a factor the given number of ulps from 1: the distance test's `<` is decided by the
     /// last bit of the rounding.
@@ -736,6 +740,7 @@ pub(crate) mod lane_tests {
         ]
     }
 
+    /// The one-pair form `scan_range` must equal, candidate for candidate.
     fn scan_one_by_one(p: Vec3, radius2: f32, skip: u32, points: &[Vec3], ids: &[u32]) -> Vec<u32> {
         points
             .iter()

@@ -697,10 +697,7 @@ fn query_chunk_with<S: RangeScan>(
                     range_scan,
                 );
             }
-            let found = &mut buffer.indices[start..end];
-            if !sets[t].table.gathers_ascending() && !found.is_sorted() {
-                found.sort_unstable();
-            }
+            sets[t].table.sort_gathered(&mut buffer.indices[start..end]);
             if same_set {
                 if let Some(filter) = &sets[q].filter {
                     end = remove_sorted(&mut buffer.indices, start, end, filter.excluded(i));

@@ -165,10 +165,7 @@ impl NeighborSearch {
                             &mut end,
                             &crate::grid::four_lane_range_scan,
                         );
-                        let found = &mut indices[start..end];
-                        if !found.is_sorted() {
-                            found.sort_unstable();
-                        }
+                        sets[t].table.sort_gathered(&mut indices[start..end]);
                         if same_set {
                             if let Some(filter) = &sets[q].filter {
                                 end = remove_sorted(indices, start, end, filter.excluded(i));
