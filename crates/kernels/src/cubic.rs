@@ -72,6 +72,15 @@ impl KernelGradient for CubicSpline {
     }
 }
 
+impl CubicSpline {
+    /// `(1/h, h², σ, σ/h²)`, for the eight-lane forms.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn coefficients(&self) -> (f32, f32, f32, f32) {
+        (self.inv_h, self.h2, self.sigma, self.sigma_inv_h2)
+    }
+}
+
 /// Four pairs at a time, for the neighbour loops: each lane is bit-for-bit the scalar function
 /// of the same `r²` (see the Müller kernels' four-lane forms).
 impl CubicSpline {

@@ -12,7 +12,10 @@
 //! the evaluation inlines into the caller's neighbour loop. Each evaluation exists in three forms:
 //! from a squared distance (`*_r2`), from a pair vector `r_ij = r_i − r_j`, and over slices of
 //! squared distances (structure-of-arrays input) in loops the compiler vectorises (see the
-//! `kernels` criterion bench).
+//! `kernels` criterion bench). Four-lane forms (`*_x4`, `glam::Vec4`) serve the pair loops
+//! that take four pairs at a time; on x86-64 the cubic spline and the viscosity Laplacian also
+//! have eight-lane AVX forms (`*_x8`, for callers compiled for AVX). Every lane of them is bit
+//! for bit the one-pair form.
 //!
 //! # Precision
 //! Particle data in springsph is stored in `f32`: positions of a domain of a few metres resolved
@@ -57,6 +60,8 @@
 mod cubic;
 mod error;
 mod kernel;
+#[cfg(target_arch = "x86_64")]
+mod lanes8;
 mod muller;
 mod wendland;
 

@@ -199,6 +199,15 @@ impl KernelGradient for Viscosity {
     }
 }
 
+impl Viscosity {
+    /// `(h, h², 45/(π h⁶))`, for the eight-lane Laplacian.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn laplacian_coefficients(&self) -> (f32, f32, f32) {
+        (self.h, self.h2, self.laplacian_coeff)
+    }
+}
+
 impl KernelLaplacian for Viscosity {
     #[inline(always)]
     fn laplacian_r2(&self, r2: f32) -> f32 {

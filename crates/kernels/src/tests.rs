@@ -262,6 +262,64 @@ proptest! {
     }
 }
 
+/// The eight-lane forms of `r2` (cubic value, cubic gradient factor, viscosity Laplacian)
+/// where the processor has AVX, else `None` (the test then has nothing to compare).
+#[cfg(target_arch = "x86_64")]
+#[multiversion::multiversion(targets("x86_64+avx"))]
+fn eight_lane_forms(
+    cubic: &CubicSpline,
+    viscosity: &Viscosity,
+    r2: [f32; 8],
+) -> Option<[[f32; 8]; 3]> {
+    multiversion::target::match_target! {
+        "x86_64+avx" => {
+            let lanes: std::arch::x86_64::__m256 = bytemuck::cast(r2);
+            Some([
+                bytemuck::cast(cubic.value_r2_x8(lanes)),
+                bytemuck::cast(cubic.gradient_factor_r2_x8(lanes)),
+                bytemuck::cast(viscosity.laplacian_r2_x8(lanes)),
+            ])
+        }
+        _ => {
+            let _ = (cubic, viscosity, r2);
+            None
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+proptest! {
+    /// The eight-lane forms equal the four-lane ones bit for bit, lane by lane, at 0, at the
+    /// support radius, at the cubic spline's joint (q = ½) and in between.
+    #[test]
+    fn eight_lane_forms_match_four_lane_forms(
+        h in support(),
+        fracs in proptest::collection::vec(
+            prop_oneof![3 => 0.0f32..1.5, 1 => Just(0.0f32), 1 => Just(0.5f32), 1 => Just(1.0f32)],
+            8,
+        ),
+    ) {
+        let cubic = CubicSpline::new(h).unwrap();
+        let viscosity = Viscosity::new(h).unwrap();
+        let r2: [f32; 8] = std::array::from_fn(|k| (fracs[k] * h) * (fracs[k] * h));
+        if let Some([values, factors, laplacians]) = eight_lane_forms(&cubic, &viscosity, r2) {
+            for half in 0..2 {
+                let lanes = glam::Vec4::from_slice(&r2[4 * half..]);
+                let four = [
+                    cubic.value_r2_x4(lanes).to_array(),
+                    cubic.gradient_factor_r2_x4(lanes).to_array(),
+                    viscosity.laplacian_r2_x4(lanes).to_array(),
+                ];
+                for (eight, four) in [values, factors, laplacians].iter().zip(four) {
+                    for k in 0..4 {
+                        prop_assert_eq!(eight[4 * half + k].to_bits(), four[k].to_bits());
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn bad_support_radius_is_an_error() {
     for h in [0.0, -1.0, f32::NAN, f32::INFINITY] {

@@ -12,9 +12,12 @@
 
 mod core;
 pub(crate) mod eos;
+#[cfg(target_arch = "x86_64")]
+mod fill8;
 mod iisph;
 pub(crate) mod kernel_set;
 pub(crate) mod lanes;
+pub(crate) mod pair_group;
 pub(crate) mod pair_groups;
 pub(crate) mod pairs;
 pub(crate) mod records;

@@ -14,23 +14,8 @@ use glam::{Vec3, Vec4};
 use springsph_kernels::Viscosity;
 use springsph_neighbors::NeighborList;
 
-/// Four pairs of one row: the neighbours' indices and `m_j ∇W_ij` by component (kg/m⁴).
-#[derive(Debug, Clone, Copy, Default)]
-#[repr(C, align(16))]
-pub(crate) struct PairGroup {
-    /// `m_j ∂W_ij/∂x`, `∂y`, `∂z` of the four pairs, one pair per lane.
-    pub(crate) mass_gradient: [Vec4; 3],
-    /// The four neighbours; a padding lane holds the row's own particle.
-    pub(crate) neighbors: [u32; 4],
-}
-
-impl PairGroup {
-    /// The four neighbours as `usize`.
-    #[inline(always)]
-    pub(crate) fn neighbors(&self) -> [usize; 4] {
-        self.neighbors.map(|j| j as usize)
-    }
-}
+pub(crate) use super::pair_group::PairGroup;
+use super::pair_group::{FillIn, FillOut};
 
 /// A neighbour list's pairs in groups of four per row (see the module's doc), with what the
 /// pass that builds them computes on the way: each row's density sum and, when asked, the
@@ -45,52 +30,6 @@ pub(crate) struct PairGroups {
     laplacians: Vec<Vec4>,
     /// Row `i`'s `m_i W(0) + Σ_j m_j W_ij` (kg/m³), added in the row's order.
     kernel_sums: Vec<f32>,
-}
-
-/// What [`fill`] writes: the groups, their Laplacians and the rows' kernel sums of a range of
-/// rows.
-struct FillOut<'a> {
-    groups: &'a mut [PairGroup],
-    laplacians: &'a mut [Vec4],
-    kernel_sums: &'a mut [f32],
-}
-
-impl FillOut<'_> {
-    /// The outputs of the rows before `row` (whose first group is `group`) and of the rest.
-    fn split_at(self, row: usize, group: usize) -> (Self, Self) {
-        let (left_groups, right_groups) = self.groups.split_at_mut(group);
-        let (left_laplacians, right_laplacians) = if self.laplacians.is_empty() {
-            (&mut [][..], &mut [][..])
-        } else {
-            self.laplacians.split_at_mut(group)
-        };
-        let (left_sums, right_sums) = self.kernel_sums.split_at_mut(row);
-        (
-            FillOut {
-                groups: left_groups,
-                laplacians: left_laplacians,
-                kernel_sums: left_sums,
-            },
-            FillOut {
-                groups: right_groups,
-                laplacians: right_laplacians,
-                kernel_sums: right_sums,
-            },
-        )
-    }
-}
-
-/// What [`fill`] reads: the kernels it evaluates at each pair's distance, the packed `(x, m)`
-/// records, the list and the groups' row starts.
-#[derive(Clone, Copy)]
-struct FillIn<'a> {
-    cubic: &'a ScaledCubic,
-    /// `cubic`'s value at zero, the self term of a kernel sum.
-    self_value: f32,
-    viscosity: Option<&'a Viscosity>,
-    records: &'a [Vec4],
-    list: &'a NeighborList,
-    starts: &'a [usize],
 }
 
 impl PairGroups {
@@ -173,9 +112,19 @@ fn fill(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
     );
 }
 
-/// [`fill`] of a range of rows, on this thread.
+/// [`fill`] of a range of rows, on this thread: eight pairs at a time where the processor has
+/// AVX2 (picked once, at run time), else four; the same groups and sums either way.
 #[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn fill_rows(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
+    multiversion::target::match_target! {
+        "x86_64+avx2" => super::fill8::fill_rows8(input, rows, out),
+        _ => fill_rows4(input, rows, out),
+    }
+}
+
+/// [`fill_rows`] four pairs (one group) at a time.
+#[inline(always)]
+fn fill_rows4(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
     let FillIn {
         records,
         list,
