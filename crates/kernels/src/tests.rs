@@ -274,11 +274,17 @@ fn eight_lane_forms(
     multiversion::target::match_target! {
         "x86_64+avx" => {
             let lanes: std::arch::x86_64::__m256 = bytemuck::cast(r2);
-            Some([
-                bytemuck::cast(cubic.value_r2_x8(lanes)),
-                bytemuck::cast(cubic.gradient_factor_r2_x8(lanes)),
-                bytemuck::cast(viscosity.laplacian_r2_x8(lanes)),
-            ])
+            // SAFETY: compiled only where AVX is enabled: into the clone that multiversion
+            // calls where the processor has it, or into a build that enables it everywhere.
+            #[allow(unused_unsafe)]
+            let forms = unsafe {
+                [
+                    cubic.value_r2_x8(lanes),
+                    cubic.gradient_factor_r2_x8(lanes),
+                    viscosity.laplacian_r2_x8(lanes),
+                ]
+            };
+            Some(forms.map(bytemuck::cast))
         }
         _ => {
             let _ = (cubic, viscosity, r2);

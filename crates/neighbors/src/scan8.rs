@@ -152,7 +152,12 @@ mod tests {
         room: &mut [u32],
     ) -> Option<usize> {
         multiversion::target::match_target! {
-            "x86_64+avx2" => Some(scan_ranges_avx2(query, ranges, room)),
+            // SAFETY: as in `search::query_chunk`: compiled only where the features are on.
+            "x86_64+avx+avx2+popcnt" => {
+                #[allow(unused_unsafe)]
+                let kept = unsafe { scan_ranges_avx2(query, ranges, room) };
+                Some(kept)
+            }
             _ => {
                 let _ = (query, ranges, room);
                 None

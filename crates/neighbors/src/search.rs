@@ -3,7 +3,7 @@
 use crate::chunks::{ChunkBuffer, ChunkSet, CHUNK};
 use crate::error::SearchError;
 use crate::filter::PairFilter;
-use crate::grid::{four_lane_range_scan, BucketTable, GridGeometry, RangeQuery, RangeScan};
+use crate::grid::{BucketTable, GridGeometry, RangeQuery, RangeScan};
 use crate::list::NeighborList;
 use crate::permutation::Permutation;
 use crate::points::distance2;
@@ -631,13 +631,19 @@ struct QueryJob<'a> {
 #[multiversion::multiversion(targets("x86_64+avx+avx2+popcnt"))]
 fn query_chunk(job: &QueryJob<'_>, c: usize, chunk: &mut ChunkSet, points: &[Vec3]) {
     multiversion::target::match_target! {
-        "x86_64+avx2" => {
+        "x86_64+avx+avx2+popcnt" => {
             let range_scan = |query: &RangeQuery<'_>, ranges: &[(usize, usize)], room: &mut [u32]| {
-                crate::scan8::scan_ranges_avx2(query, ranges, room)
+                // SAFETY: this arm is compiled only where AVX, AVX2 and POPCNT are enabled:
+                // into the clone that multiversion calls where the processor has them, or into
+                // the one function of a build that enables them everywhere (`-C
+                // target-cpu=native`), which needs no `unsafe` in the clone but does there.
+                #[allow(unused_unsafe)]
+                let kept = unsafe { crate::scan8::scan_ranges_avx2(query, ranges, room) };
+                kept
             };
             query_chunk_with(job, c, chunk, points, &range_scan);
         }
-        _ => query_chunk_with(job, c, chunk, points, &four_lane_range_scan),
+        _ => query_chunk_with(job, c, chunk, points, &crate::grid::four_lane_range_scan),
     }
 }
 

@@ -117,12 +117,30 @@ fn fill(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
 #[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn fill_rows(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
     multiversion::target::match_target! {
-        "x86_64+avx2" => super::fill8::fill_rows8(input, rows, out),
+        "x86_64+avx+avx2" => {
+            // SAFETY: this arm is compiled only where AVX and AVX2 are enabled: into the clone
+            // that multiversion calls where the processor has them, or into the one function
+            // of a build that enables them everywhere (`-C target-cpu=native`), which needs no
+            // `unsafe` in the clone but does there.
+            #[allow(unused_unsafe)]
+            unsafe {
+                super::fill8::fill_rows8(input, rows, out)
+            }
+        }
         _ => fill_rows4(input, rows, out),
     }
 }
 
 /// [`fill_rows`] four pairs (one group) at a time.
+// Not called in a build that enables AVX2 everywhere (`-C target-cpu=native`).
+#[cfg_attr(
+    all(
+        target_arch = "x86_64",
+        target_feature = "avx",
+        target_feature = "avx2"
+    ),
+    allow(dead_code)
+)]
 #[inline(always)]
 fn fill_rows4(input: FillIn<'_>, rows: std::ops::Range<usize>, out: FillOut<'_>) {
     let FillIn {
