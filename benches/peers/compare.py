@@ -2,12 +2,16 @@
 """Speed side by side with SPlisHSPlasH (issue 19): the same box-drop scene run by springsph and
 by SPlisHSPlasH 2.19 (PyPI's pysplishsplash), alternately, three times each, for WCSPH and for
 the incompressible solvers (springsph's IISPH against SPlisHSPlasH's DFSPH, both at a 0.05 %
-mean density error and 4 ms steps). Prints every run's wall time and the ratios.
+mean density error and 4 ms steps). Prints every run's wall time and the ratios: of the
+medians, and the median (and range) of the ratios of the runs that ran next to each other
+(run k of SPlisHSPlasH over run k of springsph), which the machine's drift from hour to hour
+moves less. `--json FILE` also writes every run's times there.
 
 Not run by CI: it installs a wheel and takes minutes. Usage, from the repository root:
 
     python3 benches/peers/compare.py [--repeats 3] [--threads 2] [--stop-at 1.0]
                                      [--venv ~/.cache/springsph-peers] [--only wcsph|implicit]
+                                     [--json runs.json]
 
 It builds `target/release/springsph` with cargo first. The scene: a 30 x 30 x 30 block of water
 (27,000 particles, spacing 0.05 m, support 0.1 m) in a closed 3 x 2 x 1.55 m box, as
@@ -156,6 +160,7 @@ def main() -> None:
     parser.add_argument("--stop-at", type=float, default=1.0, help="simulated seconds")
     parser.add_argument("--venv", type=Path, default=Path.home() / ".cache" / "springsph-peers")
     parser.add_argument("--only", choices=["wcsph", "implicit"])
+    parser.add_argument("--json", type=Path, help="also write every run's times to this file")
     args = parser.parse_args()
 
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "springsph"], cwd=ROOT, check=True)
@@ -206,19 +211,38 @@ def main() -> None:
         f"{args.threads} threads, {args.stop_at} s simulated, {args.repeats} alternate runs each; "
         "process wall time (springsph's run loop / SPlisHSPlasH's summed SimStep in brackets)"
     )
-    print("| solvers | springsph (s) | SPlisHSPlasH (s) | ratio of medians | springsph's mean density error at the end |")
-    print("|---|---:|---:|---:|---:|")
+    print(
+        "| solvers | springsph (s) | SPlisHSPlasH (s) | ratio of medians | pairs' ratios, median (range) "
+        "| springsph's mean density error at the end |"
+    )
+    print("|---|---:|---:|---:|---:|---:|")
     span = lambda values: f"{min(values):.2f}–{max(values):.2f}"
     for label, scene, method, ours, theirs, summary in rows:
         error = summary.get("mean_density_error")
         error = "not reported" if error is None else f"{100 * error:.3f} %"
         ratio = statistics.median(t[0] for t in theirs) / statistics.median(o[0] for o in ours)
         inner = statistics.median(t[1] for t in theirs) / statistics.median(o[1] for o in ours)
+        paired = [t[0] / o[0] for o, t in zip(ours, theirs)]
         print(
             f"| `{scene}` vs {method.upper()} | {span([o[0] for o in ours])} ({span([o[1] for o in ours])}) | "
             f"{span([t[0] for t in theirs])} ({span([t[1] for t in theirs])}) | {ratio:.2f}× ({inner:.2f}×) | "
-            f"{error} |"
+            f"{statistics.median(paired):.2f}× ({span(paired)}) | {error} |"
         )
+    if args.json:
+        runs = {
+            scene: {
+                "springsph_method": "iisph" if label == "implicit" else "wcsph",
+                "splishsplash_method": method,
+                "springsph_wall_s": [o[0] for o in ours],
+                "springsph_run_loop_s": [o[1] for o in ours],
+                "splishsplash_wall_s": [t[0] for t in theirs],
+                "splishsplash_steps_s": [t[1] for t in theirs],
+                "springsph_mean_density_error": summary.get("mean_density_error"),
+            }
+            for label, scene, method, ours, theirs, summary in rows
+        }
+        meta = {"threads": args.threads, "stop_at_s": args.stop_at, "repeats": args.repeats}
+        args.json.write_text(json.dumps({"settings": meta, "runs": runs}, indent=1) + "\n")
 
 
 if __name__ == "__main__":
