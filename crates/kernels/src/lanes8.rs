@@ -4,6 +4,11 @@
 //! same order, eight wide (`vsqrtps` and `vdivps` round like `sqrtps` and `divps`, and no
 //! multiply-add is fused), so a loop may take its pairs eight at a time without changing its
 //! results.
+//!
+//! # Safety
+//! The functions are `#[target_feature(enable = "avx")]`: code compiled with AVX (a
+//! `#[target_feature]` function with it, or a `multiversion` clone for it) calls them safely.
+//! Elsewhere a call needs `unsafe`, and the caller must know that the processor has AVX.
 
 use crate::cubic::CubicSpline;
 use crate::muller::Viscosity;
@@ -31,9 +36,7 @@ impl CubicSpline {
     /// [`value_r2_x4`](Self::value_r2_x4) of eight squared distances.
     ///
     /// # Safety
-    /// Nothing here is unsafe: the function is safe to call from code compiled with AVX
-    /// (a `#[target_feature(enable = "avx")]` function or a `multiversion` clone for it).
-    /// Elsewhere the call needs `unsafe`, and the caller must know the processor has AVX.
+    /// See the module's doc: the processor must have AVX.
     #[target_feature(enable = "avx")]
     #[inline]
     pub fn value_r2_x8(&self, r2: __m256) -> __m256 {
@@ -53,9 +56,7 @@ impl CubicSpline {
     /// [`gradient_factor_r2_x4`](Self::gradient_factor_r2_x4) of eight squared distances.
     ///
     /// # Safety
-    /// Nothing here is unsafe: the function is safe to call from code compiled with AVX
-    /// (a `#[target_feature(enable = "avx")]` function or a `multiversion` clone for it).
-    /// Elsewhere the call needs `unsafe`, and the caller must know the processor has AVX.
+    /// See the module's doc: the processor must have AVX.
     #[target_feature(enable = "avx")]
     #[inline]
     pub fn gradient_factor_r2_x8(&self, r2: __m256) -> __m256 {
@@ -75,9 +76,7 @@ impl Viscosity {
     /// [`laplacian_r2_x4`](Self::laplacian_r2_x4) of eight squared distances.
     ///
     /// # Safety
-    /// Nothing here is unsafe: the function is safe to call from code compiled with AVX
-    /// (a `#[target_feature(enable = "avx")]` function or a `multiversion` clone for it).
-    /// Elsewhere the call needs `unsafe`, and the caller must know the processor has AVX.
+    /// See the module's doc: the processor must have AVX.
     #[target_feature(enable = "avx")]
     #[inline]
     pub fn laplacian_r2_x8(&self, r2: __m256) -> __m256 {
