@@ -366,7 +366,8 @@ impl BucketTable {
                 })
     }
 
-    /// Bins `positions` (already checked finite and inside `g`) by counting sort.
+    /// Bins `positions` (already checked finite and inside `g`): by counting sort, or, when
+    /// they are already in the dense table's cell order, by parallel passes.
     pub(crate) fn rebuild(&mut self, g: &GridGeometry, positions: &[Vec3]) {
         let n = positions.len();
         let dense_limit = (4 * n as u64 + 4096).min(u64::from(u32::MAX) - 1);
@@ -391,17 +392,45 @@ impl BucketTable {
             .zip(positions.par_iter())
             .for_each(|(b, &p)| *b = bucket_of(mode, g, g.cell_of(p)));
 
-        // Counting sort, stable: counts, inclusive prefix sum (= bucket ends), then a reverse
-        // scatter that decrements each end down to the bucket's start.
+        // Positions already in cell order (a run that reorders before it searches) need no
+        // sort: the bucket starts and the identity come out of parallel passes, the same
+        // table the counting sort would build.
+        let ordered = mode == Mode::Dense
+            && buckets
+                .par_chunks(TEST_BLOCK)
+                .enumerate()
+                .all(|(c, block)| {
+                    let before = if c == 0 {
+                        0
+                    } else {
+                        buckets[c * TEST_BLOCK - 1]
+                    };
+                    block
+                        .iter()
+                        .fold((true, before), |(ordered, last), &b| {
+                            (ordered & (b >= last), b)
+                        })
+                        .0
+                });
+        if ordered {
+            self.rebuild_in_order(&buckets, positions, table_len);
+        } else {
+            self.rebuild_by_counting(&buckets, positions, table_len);
+        }
+        self.buckets = buckets;
+    }
+
+    /// The table of `positions` in `buckets` by a stable counting sort: counts, inclusive
+    /// prefix sum (= bucket ends), then a reverse scatter that decrements each end down to the
+    /// bucket's start.
+    fn rebuild_by_counting(&mut self, buckets: &[u32], positions: &[Vec3], table_len: usize) {
+        let n = positions.len();
         self.starts.clear();
         self.starts.resize(table_len + 1, 0);
-        let (mut previous, mut ordered) = (0, true);
-        for &b in &buckets {
+        for &b in buckets {
             self.starts[b as usize] += 1;
-            ordered &= b >= previous;
-            previous = b;
         }
-        self.in_cell_order = ordered && mode == Mode::Dense;
+        self.in_cell_order = false;
         let mut running = 0u32;
         for s in self.starts.iter_mut() {
             running += *s;
@@ -423,7 +452,41 @@ impl BucketTable {
             (xs[slot], ys[slot], zs[slot]) = (p.x, p.y, p.z);
         }
         self.starts[table_len] = n as u32;
-        self.buckets = buckets;
+    }
+
+    /// The dense table of `positions` whose `buckets` are ascending: each bucket's start is
+    /// the first position at or past it (a search per block of buckets, then a merge), and
+    /// the sorted arrays are the positions themselves.
+    fn rebuild_in_order(&mut self, buckets: &[u32], positions: &[Vec3], table_len: usize) {
+        let n = positions.len();
+        self.in_cell_order = true;
+        self.starts.resize(table_len + 1, 0);
+        self.starts
+            .par_chunks_mut(TEST_BLOCK)
+            .enumerate()
+            .for_each(|(c, starts)| {
+                let first = (c * TEST_BLOCK) as u32;
+                let mut k = buckets.partition_point(|&b| b < first);
+                for (bucket, start) in (first..).zip(starts.iter_mut()) {
+                    while k < n && buckets[k] < bucket {
+                        k += 1;
+                    }
+                    *start = k as u32;
+                }
+            });
+        self.sorted_index.resize(n, 0);
+        self.sorted_rank.resize(n, 0);
+        self.sorted_index
+            .par_iter_mut()
+            .zip(self.sorted_rank.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (index, rank))| (*index, *rank) = (i as u32, i as u32));
+        for (k, axis) in self.sorted_xyz.iter_mut().enumerate() {
+            axis.resize(n, 0.0);
+            axis.par_iter_mut()
+                .zip(positions.par_iter())
+                .for_each(|(x, p)| *x = p[k]);
+        }
     }
 
     /// Hashed mode: the deduplicated buckets of all 27 coarse cells around coarse cell `c`.
@@ -716,6 +779,43 @@ pub(crate) mod lane_tests {
             .iter()
             .enumerate()
             .all(|(k, &i)| k == i as usize));
+    }
+
+    #[test]
+    fn the_in_order_table_is_the_counting_sorts_table() {
+        // 3,000 scattered points in a 2 m cube at a 0.1 m radius: 8,000 cells, many empty,
+        // more than one block of buckets and of positions.
+        let points: Vec<Vec3> = (0..3000)
+            .map(|k| {
+                let t = k as f32;
+                Vec3::new(
+                    (t * 0.618_034).fract(),
+                    (t * 0.414_214).fract(),
+                    (t * 0.732_051).fract(),
+                ) * 2.0
+            })
+            .collect();
+        let g = GridGeometry::enclosing(&[&points], 0.1).unwrap();
+        let mut table = BucketTable::default();
+        table.rebuild(&g, &points);
+        assert!(!table.in_cell_order && table.mode == Mode::Dense);
+        let sorted: Vec<Vec3> = table
+            .sorted_indices()
+            .iter()
+            .map(|&i| points[i as usize])
+            .collect();
+        table.rebuild(&g, &sorted);
+        assert!(table.in_cell_order);
+        let mut counted = BucketTable {
+            mode: table.mode,
+            ..BucketTable::default()
+        };
+        counted.rebuild_by_counting(&table.buckets, &sorted, table.starts.len() - 1);
+        assert!(table.starts.len() > TEST_BLOCK);
+        assert_eq!(table.starts, counted.starts);
+        assert_eq!(table.sorted_index, counted.sorted_index);
+        assert_eq!(table.sorted_rank, counted.sorted_rank);
+        assert_eq!(table.sorted_xyz, counted.sorted_xyz);
     }
 
     /// Candidates on the sphere of `radius` around `p`, one per direction, each radius scaled by
