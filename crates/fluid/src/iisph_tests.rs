@@ -10,6 +10,7 @@ fn iisph(max_density_error: f32) -> PressureSolver {
         max_iterations: 200,
         relaxation: 0.5,
         spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+        warm_start: DEFAULT_WARM_START,
     }
 }
 
@@ -122,6 +123,7 @@ fn deep_column_iterations(spectral_radius: f32, steps: usize) -> (u32, f64) {
         max_iterations: 400,
         relaxation: 0.5,
         spectral_radius,
+        warm_start: DEFAULT_WARM_START,
     };
     let mut solver = column_with(0.3, 0.004, 1.0, solver);
     solver.set_velocity_damping(10.0).unwrap();
@@ -179,42 +181,70 @@ fn bad_solver_parameters_are_errors() {
             max_iterations: 10,
             relaxation: 0.5,
             spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+            warm_start: DEFAULT_WARM_START,
         },
         PressureSolver::Iisph {
             max_density_error: 1.5,
             max_iterations: 10,
             relaxation: 0.5,
             spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+            warm_start: DEFAULT_WARM_START,
         },
         PressureSolver::Iisph {
             max_density_error: 0.001,
             max_iterations: 0,
             relaxation: 0.5,
             spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+            warm_start: DEFAULT_WARM_START,
         },
         PressureSolver::Iisph {
             max_density_error: 0.001,
             max_iterations: 10,
             relaxation: 1.5,
             spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+            warm_start: DEFAULT_WARM_START,
         },
         PressureSolver::Iisph {
             max_density_error: 0.001,
             max_iterations: 10,
             relaxation: 0.5,
             spectral_radius: 1.0,
+            warm_start: DEFAULT_WARM_START,
         },
         PressureSolver::Iisph {
             max_density_error: 0.001,
             max_iterations: 10,
             relaxation: 0.5,
             spectral_radius: -0.1,
+            warm_start: DEFAULT_WARM_START,
         },
         PressureSolver::Iisph {
             max_density_error: 0.001,
             max_iterations: 10,
             relaxation: 0.5,
             spectral_radius: f32::NAN,
+            warm_start: DEFAULT_WARM_START,
+        },
+        PressureSolver::Iisph {
+            max_density_error: 0.001,
+            max_iterations: 10,
+            relaxation: 0.5,
+            spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+            warm_start: 1.5,
+        },
+        PressureSolver::Iisph {
+            max_density_error: 0.001,
+            max_iterations: 10,
+            relaxation: 0.5,
+            spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+            warm_start: -0.1,
+        },
+        PressureSolver::Iisph {
+            max_density_error: 0.001,
+            max_iterations: 10,
+            relaxation: 0.5,
+            spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+            warm_start: f32::NAN,
         },
     ] {
         p.solver = bad;

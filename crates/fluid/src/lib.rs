@@ -57,7 +57,7 @@ pub use boundary::{akinci_volumes, Boundary};
 pub use error::{deterministic_sum, FluidError};
 pub use params::{
     EquationOfState, FluidParams, PressureForce, PressureSolver, TimeStepPolicy, WcsphKernels,
-    DEFAULT_SEARCH_SKIN, DEFAULT_SPECTRAL_RADIUS,
+    DEFAULT_SEARCH_SKIN, DEFAULT_SPECTRAL_RADIUS, DEFAULT_WARM_START,
 };
 pub use partner::PartnerParticles;
 pub use solver::{FluidDiagnostics, FluidSnapshot, FluidSolver, StepLimit, StepReport};

@@ -110,6 +110,16 @@ fn default_spectral_radius() -> f32 {
     DEFAULT_SPECTRAL_RADIUS
 }
 
+/// The default [`PressureSolver::Iisph`] `warm_start`: the fraction of the last step's
+/// pressure each step's solve starts from (docs/performance.md compares it with Ihmsen et
+/// al.'s 0.5).
+pub const DEFAULT_WARM_START: f32 = 0.5;
+
+#[cfg(feature = "serde")]
+fn default_warm_start() -> f32 {
+    DEFAULT_WARM_START
+}
+
 /// How pressures are found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -147,6 +157,11 @@ pub enum PressureSolver {
         /// [`DEFAULT_SPECTRAL_RADIUS`].
         #[cfg_attr(feature = "serde", serde(default = "default_spectral_radius"))]
         spectral_radius: f32,
+        /// The fraction of the last step's pressure each step's solve starts from, in
+        /// [0, 1]: 0 starts from zero pressure, Ihmsen et al. use 0.5. Default
+        /// [`DEFAULT_WARM_START`].
+        #[cfg_attr(feature = "serde", serde(default = "default_warm_start"))]
+        warm_start: f32,
     },
 }
 
@@ -180,6 +195,7 @@ impl PressureSolver {
             max_iterations: 100,
             relaxation: 0.5,
             spectral_radius: DEFAULT_SPECTRAL_RADIUS,
+            warm_start: DEFAULT_WARM_START,
         }
     }
 
@@ -350,6 +366,7 @@ impl FluidParams {
             max_iterations,
             relaxation,
             spectral_radius,
+            warm_start,
         } = self.solver
         {
             check_positive("solver.max_density_error", max_density_error)?;
@@ -380,6 +397,13 @@ impl FluidParams {
                     name: "solver.spectral_radius",
                     value: f64::from(spectral_radius),
                     rule: "must be in [0, 1) (0 turns the Chebyshev acceleration off)",
+                });
+            }
+            if !(0.0..=1.0).contains(&warm_start) {
+                return Err(FluidError::InvalidParameter {
+                    name: "solver.warm_start",
+                    value: f64::from(warm_start),
+                    rule: "must be in [0, 1] (a fraction of the last step's pressure)",
                 });
             }
         }

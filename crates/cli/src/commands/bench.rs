@@ -9,7 +9,9 @@ use crate::error::CliError;
 use crate::terminal::report;
 use indicatif::ProgressBar;
 use serde::Serialize;
-use springsph_fluid::{PressureSolver, TimeStepPolicy, DEFAULT_SPECTRAL_RADIUS};
+use springsph_fluid::{
+    PressureSolver, TimeStepPolicy, DEFAULT_SPECTRAL_RADIUS, DEFAULT_WARM_START,
+};
 use springsph_io::{read_csv, write_bytes, OutputError, OutputFolder};
 use springsph_pictures::plots::{draw_both, Series};
 use springsph_scenes::metrics::KindReport;
@@ -105,6 +107,7 @@ fn iisph_with(tolerance: f32, spectral_radius: f32) -> Edit {
         max_iterations: 100,
         relaxation: 0.5,
         spectral_radius,
+        warm_start: DEFAULT_WARM_START,
     })
 }
 

@@ -17,7 +17,7 @@
 //!
 //! by `p_i ← max(0, p_i + ω (s_i − (A p)_i) / a_ii)` with the diagonal
 //! `a_ii = −Δt²/ρ_i² [(Σ_j m_j ∇W_ij + B_i)·(Σ_j m_j ∇W_ij + 2 B_i) + m_i Σ_j m_j |∇W_ij|²]`,
-//! warm-started from half the last step's pressure, and, unless the solver's `spectral_radius`
+//! warm-started from a fraction (`warm_start`) of the last step's pressure, and, unless the solver's `spectral_radius`
 //! is 0, accelerated by Chebyshev extrapolation ([`ChebyshevWeights`]; what it saves is in
 //! docs/performance.md). The fluid pairs' `m_j ∇W_ij` are computed once per step into groups
 //! of four (`pair_groups`), which the set-up and both passes of each iteration read four
@@ -66,16 +66,17 @@ impl FluidSolver {
             max_iterations,
             relaxation,
             spectral_radius,
+            warm_start,
         } = self.params.solver
         else {
             unreachable!("step_iisph is only called for the IISPH solver")
         };
         let mut scratch = std::mem::take(&mut self.iisph);
-        // Warm start: half the last step's pressure (the state keeps it, reordered).
+        // Warm start: a fraction of the last step's pressure (the state keeps it, reordered).
         scratch.pressure.clear();
         scratch
             .pressure
-            .extend(self.state.pressures.iter().map(|&p| 0.5 * p));
+            .extend(self.state.pressures.iter().map(|&p| warm_start * p));
         pack_with_weights(
             &self.state.positions,
             &self.state.masses,
@@ -144,7 +145,7 @@ impl FluidSolver {
                     scratch.pressure.clear();
                     scratch
                         .pressure
-                        .extend(self.state.pressures.iter().map(|&p| 0.5 * p));
+                        .extend(self.state.pressures.iter().map(|&p| warm_start * p));
                     chebyshev.restart();
                     run_start_error = f64::INFINITY;
                     continue;
