@@ -54,6 +54,9 @@ pub struct NeighborSearch {
     chunk_starts: Vec<usize>,
     /// Scratch of a half self-search: the pairs found once.
     half_scratch: NeighborList,
+    /// Whether a plain self-search of a dense table finds each pair once and completes the
+    /// lists by symmetry ([`half_self_scan_pays`]); the lists are the same either way.
+    pub(crate) half_self_scan: bool,
     /// Verlet skin (m): extra search distance of the reused candidate lists; 0 disables them.
     skin: f32,
     /// `candidates[query * n_sets + target]`: pairs closer than `radius + skin` at the last
@@ -133,6 +136,7 @@ impl NeighborSearch {
             direct: Vec::new(),
             chunk_starts: Vec::new(),
             half_scratch: Default::default(),
+            half_self_scan: half_self_scan_pays(),
             skin: 0.0,
             candidates: Vec::new(),
             reference: Vec::new(),
@@ -516,11 +520,12 @@ impl NeighborSearch {
         let geometry = &self.geometry;
         let sets = &self.sets;
         let radius2 = self.radius * self.radius;
-        // A plain self-search of a dense table finds each pair once, from the particle that
-        // sorts first, and completes the lists by symmetry below: half the candidates. A scan
-        // into candidates does not: completing both of its lists cost more than the half it
-        // saved (the search of a 30³ block on 2 threads, 8.4–8.7 against 8.0–8.2 ms).
-        let half_self = !into_candidates && sets[q].table.is_dense();
+        // A plain self-search of a dense table can find each pair once, from the particle that
+        // sorts first, and complete the lists by symmetry below: half the candidates
+        // ([`half_self_scan_pays`] says where it does). A scan into candidates does not:
+        // completing both of its lists cost more than the half it saved (the search of a 30³
+        // block on 2 threads, 8.4–8.7 against 8.0–8.2 ms).
+        let half_self = self.half_self_scan && !into_candidates && sets[q].table.is_dense();
         let job = QueryJob {
             q,
             targets,
@@ -611,6 +616,25 @@ pub fn cell_order_of(positions: &[Vec3], radius: f32) -> Result<Permutation, Sea
     let mut table = BucketTable::default();
     table.rebuild(&geometry, positions);
     Permutation::from_new_to_old(table.sorted_indices().to_vec())
+}
+
+/// Whether a plain self-search should find each pair once and complete the lists by
+/// symmetry: only where the four-lane range scan runs. With the eight-lane one (AVX2, picked at
+/// run time as in [`query_chunk`]), scanning every candidate costs less than the symmetric
+/// completion's scattered writes: alternate pairs of whole runs (docs/performance.md,
+/// 2026-12-22, fourth session) read 0.950 and 0.959 of the half scan's search time on
+/// box-drop-iisph and on the dam-break with IISPH.
+fn half_self_scan_pays() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        !(std::arch::is_x86_feature_detected!("avx")
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("popcnt"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        true
+    }
 }
 
 /// What every chunk of one query set's scan reads.

@@ -5,13 +5,28 @@ use glam::Vec3;
 use proptest::prelude::*;
 
 /// Runs the grid search on `sets` with every set searching every set and `filters` applied,
-/// and compares each list with the brute-force oracle.
+/// and compares each list with the brute-force oracle; self-searches both ways, finding each
+/// pair once and completing the lists by symmetry, and finding every pair from both ends.
 fn check_against_oracle(
     sets: &[Vec<Vec3>],
     radius: f32,
     filters: &[Option<PairFilter>],
 ) -> Result<(), TestCaseError> {
+    for half_self_scan in [true, false] {
+        check_against_oracle_with(sets, radius, filters, half_self_scan)?;
+    }
+    Ok(())
+}
+
+/// [`check_against_oracle`] with self-searches that find each pair once or not.
+fn check_against_oracle_with(
+    sets: &[Vec<Vec3>],
+    radius: f32,
+    filters: &[Option<PairFilter>],
+    half_self_scan: bool,
+) -> Result<(), TestCaseError> {
     let mut search = NeighborSearch::new(radius).unwrap();
+    search.half_self_scan = half_self_scan;
     let ids: Vec<SetId> = sets.iter().map(|_| search.add_set()).collect();
     for &id in &ids {
         search.enable_search(id, &ids).unwrap();
