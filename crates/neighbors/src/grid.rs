@@ -340,6 +340,82 @@ fn bucket_of(mode: Mode, g: &GridGeometry, c: [i64; 3]) -> u32 {
 /// Largest hashed table: bucket numbers must fit in `u32`.
 const MAX_HASHED_TABLE: usize = 1 << 31;
 
+/// The bucket mode of a table of `n` points in `g`, and its number of buckets: dense while
+/// the grid has at most about four cells per point, hashed beyond.
+fn table_mode(g: &GridGeometry, n: usize) -> (Mode, usize) {
+    let dense_limit = (4 * n as u64 + 4096).min(u64::from(u32::MAX) - 1);
+    match g.total_cells {
+        Some(total) if total <= dense_limit => (Mode::Dense, total as usize),
+        _ => {
+            let size = (2 * n).max(1024).next_power_of_two().min(MAX_HASHED_TABLE);
+            (
+                Mode::Hashed {
+                    mask: size as u64 - 1,
+                },
+                size,
+            )
+        }
+    }
+}
+
+/// `buckets[i]` = the bucket of `positions[i]`, in parallel.
+fn fill_buckets(mode: Mode, g: &GridGeometry, positions: &[Vec3], buckets: &mut Vec<u32>) {
+    buckets.resize(positions.len(), 0);
+    buckets
+        .par_iter_mut()
+        .zip(positions.par_iter())
+        .for_each(|(b, &p)| *b = bucket_of(mode, g, g.cell_of(p)));
+}
+
+/// Whether `buckets` never decrease, tested in parallel blocks.
+fn ascending(buckets: &[u32]) -> bool {
+    buckets
+        .par_chunks(TEST_BLOCK)
+        .enumerate()
+        .all(|(c, block)| {
+            let before = if c == 0 {
+                0
+            } else {
+                buckets[c * TEST_BLOCK - 1]
+            };
+            block
+                .iter()
+                .fold((true, before), |(ordered, last), &b| {
+                    (ordered & (b >= last), b)
+                })
+                .0
+        })
+}
+
+/// The order (new → old) a [`BucketTable`] of `positions` in `g` would sort them into, without
+/// the table: the identity when they are already in it, else a stable counting sort of the
+/// indices alone.
+pub(crate) fn bucket_order(g: &GridGeometry, positions: &[Vec3]) -> Vec<u32> {
+    let n = positions.len();
+    let (mode, table_len) = table_mode(g, n);
+    let mut buckets = Vec::new();
+    fill_buckets(mode, g, positions, &mut buckets);
+    if ascending(&buckets) {
+        return (0..n as u32).into_par_iter().collect();
+    }
+    let mut ends = vec![0u32; table_len + 1];
+    for &b in &buckets {
+        ends[b as usize] += 1;
+    }
+    let mut running = 0u32;
+    for end in ends.iter_mut() {
+        running += *end;
+        *end = running;
+    }
+    let mut order = vec![0u32; n];
+    for (i, &b) in buckets.iter().enumerate().rev() {
+        let end = &mut ends[b as usize];
+        *end -= 1;
+        order[*end as usize] = i as u32;
+    }
+    order
+}
+
 impl BucketTable {
     /// Original indices in bucket order (the cell-order permutation, new → old).
     pub(crate) fn sorted_indices(&self) -> &[u32] {
@@ -369,49 +445,14 @@ impl BucketTable {
     /// Bins `positions` (already checked finite and inside `g`): by counting sort, or, when
     /// they are already in the dense table's cell order, by parallel passes.
     pub(crate) fn rebuild(&mut self, g: &GridGeometry, positions: &[Vec3]) {
-        let n = positions.len();
-        let dense_limit = (4 * n as u64 + 4096).min(u64::from(u32::MAX) - 1);
-        self.mode = match g.total_cells {
-            Some(total) if total <= dense_limit => Mode::Dense,
-            _ => {
-                let size = (2 * n).max(1024).next_power_of_two().min(MAX_HASHED_TABLE);
-                Mode::Hashed {
-                    mask: size as u64 - 1,
-                }
-            }
-        };
-        let table_len = match self.mode {
-            Mode::Dense => g.total_cells.unwrap_or(1) as usize,
-            Mode::Hashed { mask } => mask as usize + 1,
-        };
-        self.buckets.resize(n, 0);
-        let mode = self.mode;
+        let (mode, table_len) = table_mode(g, positions.len());
+        self.mode = mode;
         let mut buckets = std::mem::take(&mut self.buckets);
-        buckets
-            .par_iter_mut()
-            .zip(positions.par_iter())
-            .for_each(|(b, &p)| *b = bucket_of(mode, g, g.cell_of(p)));
-
+        fill_buckets(mode, g, positions, &mut buckets);
         // Positions already in cell order (a run that reorders before it searches) need no
         // sort: the bucket starts and the identity come out of parallel passes, the same
         // table the counting sort would build.
-        let ordered = mode == Mode::Dense
-            && buckets
-                .par_chunks(TEST_BLOCK)
-                .enumerate()
-                .all(|(c, block)| {
-                    let before = if c == 0 {
-                        0
-                    } else {
-                        buckets[c * TEST_BLOCK - 1]
-                    };
-                    block
-                        .iter()
-                        .fold((true, before), |(ordered, last), &b| {
-                            (ordered & (b >= last), b)
-                        })
-                        .0
-                });
+        let ordered = mode == Mode::Dense && ascending(&buckets);
         if ordered {
             self.rebuild_in_order(&buckets, positions, table_len);
         } else {
@@ -816,6 +857,42 @@ pub(crate) mod lane_tests {
         assert_eq!(table.sorted_index, counted.sorted_index);
         assert_eq!(table.sorted_rank, counted.sorted_rank);
         assert_eq!(table.sorted_xyz, counted.sorted_xyz);
+    }
+
+    #[test]
+    fn the_bucket_order_is_the_tables_order() {
+        let scattered = |n: usize, extent: f32| -> Vec<Vec3> {
+            (0..n)
+                .map(|k| {
+                    let t = k as f32;
+                    Vec3::new(
+                        (t * 0.618_034).fract(),
+                        (t * 0.414_214).fract(),
+                        (t * 0.732_051).fract(),
+                    ) * extent
+                })
+                .collect()
+        };
+        // Dense (8,000 cells for 3,000 points) and hashed (a 100 m cube at 0.1 m).
+        for (points, mode_is_dense) in
+            [(scattered(3000, 2.0), true), (scattered(500, 100.0), false)]
+        {
+            let g = GridGeometry::enclosing(&[&points], 0.1).unwrap();
+            let mut table = BucketTable::default();
+            table.rebuild(&g, &points);
+            assert_eq!(table.mode == Mode::Dense, mode_is_dense);
+            assert_eq!(bucket_order(&g, &points), table.sorted_indices());
+            // In that order already: the identity, both ways.
+            let sorted: Vec<Vec3> = table
+                .sorted_indices()
+                .iter()
+                .map(|&i| points[i as usize])
+                .collect();
+            table.rebuild(&g, &sorted);
+            let identity: Vec<u32> = (0..points.len() as u32).collect();
+            assert_eq!(table.sorted_indices(), identity);
+            assert_eq!(bucket_order(&g, &sorted), identity);
+        }
     }
 
     /// Candidates on the sphere of `radius` around `p`, one per direction, each radius scaled by

@@ -613,9 +613,7 @@ pub fn cell_order_of(positions: &[Vec3], radius: f32) -> Result<Permutation, Sea
         return Err(SearchError::TooManyParticles(positions.len()));
     }
     let geometry = GridGeometry::enclosing(&[positions], radius)?;
-    let mut table = BucketTable::default();
-    table.rebuild(&geometry, positions);
-    Permutation::from_new_to_old(table.sorted_indices().to_vec())
+    Permutation::from_new_to_old(crate::grid::bucket_order(&geometry, positions))
 }
 
 /// Whether a plain self-search should find each pair once and complete the lists by
