@@ -73,10 +73,7 @@ impl FluidSolver {
         };
         let mut scratch = std::mem::take(&mut self.iisph);
         // Warm start: a fraction of the last step's pressure (the state keeps it, reordered).
-        scratch.pressure.clear();
-        scratch
-            .pressure
-            .extend(self.state.pressures.iter().map(|&p| warm_start * p));
+        start_from(&mut scratch.pressure, &self.state.pressures, warm_start);
         pack_with_weights(
             &self.state.positions,
             &self.state.masses,
@@ -107,6 +104,8 @@ impl FluidSolver {
         non_pressure_accelerations(&ctx, &mut self.state, &hood, &scratch);
         let (dt, limit) = self.choose_dt();
         setup(&ctx, &self.state, &hood, dt, &mut scratch);
+        #[cfg(test)]
+        check_first_accelerations(&self.state, &mut scratch);
         lap.lap(&mut self.phase_times.density);
 
         let mut iterations = 0u32;
@@ -121,9 +120,13 @@ impl FluidSolver {
         scratch
             .previous_pressure
             .resize(scratch.pressure.len(), 0.0);
+        // `setup` left the warm start's pressure accelerations.
+        let mut first_accelerations_done = true;
         loop {
             let weight = chebyshev.next_weight();
-            pressure_accelerations(&self.state, &mut scratch);
+            if !std::mem::take(&mut first_accelerations_done) {
+                pressure_accelerations(&self.state, &mut scratch);
+            }
             let error = jacobi_update(&self.state, dt, relaxation, weight, &mut scratch);
             iterations += 1;
             if (iterations >= 2 && error <= f64::from(max_density_error))
@@ -142,10 +145,7 @@ impl FluidSolver {
                 if divergence.diverged(error) {
                     // Start the step's solve again, from its warm start, at half the relaxation.
                     relaxation *= 0.5;
-                    scratch.pressure.clear();
-                    scratch
-                        .pressure
-                        .extend(self.state.pressures.iter().map(|&p| warm_start * p));
+                    start_from(&mut scratch.pressure, &self.state.pressures, warm_start);
                     chebyshev.restart();
                     run_start_error = f64::INFINITY;
                     continue;
@@ -201,6 +201,27 @@ impl FluidSolver {
             pressure_iterations: iterations,
         })
     }
+}
+
+/// In the crate's tests, every IISPH step checks that `setup`'s first pressure accelerations
+/// are [`pressure_accelerations`]' bit for bit.
+#[cfg(test)]
+fn check_first_accelerations(s: &FluidState, scratch: &mut IisphScratch) {
+    let fused = scratch.pressure_acceleration.clone();
+    pressure_accelerations(s, scratch);
+    for (i, (a, b)) in fused.iter().zip(&scratch.pressure_acceleration).enumerate() {
+        assert_eq!(
+            a.to_array().map(f32::to_bits),
+            b.to_array().map(f32::to_bits),
+            "particle {i}: setup's first pressure acceleration {a} against {b}"
+        );
+    }
+}
+
+/// `pressure` = `warm_start` times the last step's `pressures`.
+fn start_from(pressure: &mut Vec<f32>, pressures: &[f32], warm_start: f32) {
+    pressure.clear();
+    pressure.extend(pressures.iter().map(|&p| warm_start * p));
 }
 
 /// The solver's fixed parts the passes read.
@@ -346,7 +367,9 @@ fn densities(
 }
 
 /// Advected velocities, the fluid pairs' mass-weighted gradients, source terms, boundary
-/// gradients and diagonals.
+/// gradients and diagonals; and, in the same pass over the pairs, the first iteration's
+/// pressure accelerations from the warm start (what [`pressure_accelerations`] would give, the
+/// same sums in the same order), which saves that iteration one pass over the pair groups.
 #[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn setup(
     ctx: &Context<'_>,
@@ -368,8 +391,9 @@ fn setup(
     scratch.pressure_acceleration.resize(n, Vec4::ZERO);
     scratch.compression.resize(n, 0.0);
     scratch.pressure_over_density2.resize(n, 0.0);
+    pressures_over_density2(s, scratch);
     let kernel = ctx.kernels.cubic;
-    let pairs = &scratch.pairs;
+    let (pairs, p_over) = (&scratch.pairs, &scratch.pressure_over_density2);
     let advected = &scratch.advected;
     let (wall_positions, wall_volumes) = (ctx.boundary.positions(), ctx.boundary.volumes());
     scratch
@@ -377,8 +401,9 @@ fn setup(
         .par_iter_mut()
         .zip(scratch.diagonal.par_iter_mut())
         .zip(scratch.boundary_gradient.par_iter_mut())
+        .zip(scratch.pressure_acceleration.par_iter_mut())
         .enumerate()
-        .for_each(|(i, ((source, diagonal), boundary_gradient))| {
+        .for_each(|(i, (((source, diagonal), boundary_gradient), ap))| {
             let (x, v, m, rho, rest) = (
                 s.positions[i],
                 advected[i].truncate(),
@@ -390,6 +415,9 @@ fn setup(
             // `m_j |∇W_ij|² = |m_j ∇W_ij|² / m_j` (zero in the padding lanes).
             let (vx, vy, vz) = (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
             let mut lanes = [Vec4::ZERO; 5];
+            // The pressure accelerations' lanes, as in `pressure_accelerations`.
+            let (p_over_i, mut pressure_lanes) = (p_over[i], [Vec4::ZERO; 3]);
+            let q = Vec4::splat(p_over_i);
             for group in pairs.row(i) {
                 let j = group.neighbors();
                 let [gx, gy, gz] = group.mass_gradient;
@@ -399,6 +427,10 @@ fn setup(
                 lanes[2] += gy;
                 lanes[3] += gz;
                 lanes[4] += (gx * gx + gy * gy + gz * gz) / mj;
+                let w = q + gather4(j, |j| p_over[j]);
+                for (sum, g) in pressure_lanes.iter_mut().zip(group.mass_gradient) {
+                    *sum += g * w;
+                }
             }
             let mut divergence = lane_sum(lanes[0]);
             let fluid_gradient = lane_sum3(lanes[1], lanes[2], lanes[3]);
@@ -428,6 +460,8 @@ fn setup(
                 * ((fluid_gradient + boundary).dot(fluid_gradient + 2.0 * boundary)
                     + m * gradient2);
             *boundary_gradient = boundary;
+            let [sx, sy, sz] = pressure_lanes;
+            *ap = pressure_acceleration(lane_sum3(sx, sy, sz), boundary, p_over_i);
         });
 }
 
@@ -523,14 +557,26 @@ impl ChebyshevWeights {
     }
 }
 
-/// `a^p` from the current iterate.
-fn pressure_accelerations(s: &FluidState, scratch: &mut IisphScratch) {
+/// `p_i / ρ_i²` of the current iterate, into `scratch.pressure_over_density2`.
+fn pressures_over_density2(s: &FluidState, scratch: &mut IisphScratch) {
     scratch
         .pressure_over_density2
         .par_iter_mut()
         .zip(scratch.pressure.par_iter())
         .zip(s.densities.par_iter())
         .for_each(|((q, &p), &rho)| *q = p / (rho * rho));
+}
+
+/// `a^p_i` from the fluid pairs' sum `Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij`, the boundary
+/// gradient `B_i` and `p_i/ρ_i²`.
+#[inline(always)]
+fn pressure_acceleration(fluid_sum: Vec3, boundary: Vec3, p_over_i: f32) -> Vec4 {
+    (-fluid_sum - boundary * (2.0 * p_over_i)).extend(0.0)
+}
+
+/// `a^p` from the current iterate.
+fn pressure_accelerations(s: &FluidState, scratch: &mut IisphScratch) {
+    pressures_over_density2(s, scratch);
     let (p_over, boundary) = (&scratch.pressure_over_density2, &scratch.boundary_gradient);
     let pairs = &scratch.pairs;
     scratch
@@ -548,7 +594,7 @@ fn pressure_accelerations(s: &FluidState, scratch: &mut IisphScratch) {
                 }
             }
             let sum = lane_sum3(sums[0], sums[1], sums[2]);
-            *ap = (-sum - boundary[i] * (2.0 * p_over_i)).extend(0.0);
+            *ap = pressure_acceleration(sum, boundary[i], p_over_i);
         });
 }
 
