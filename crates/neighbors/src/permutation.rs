@@ -3,8 +3,10 @@
 use crate::error::SearchError;
 use crate::points::first_non_finite;
 use glam::Vec3;
+use rayon::prelude::*;
 
-/// An array that can be reordered by a [`Permutation`] (implemented for `Vec<T>`).
+/// An array that can be reordered by a [`Permutation`] (implemented for `Vec<T>`, `T: Copy + Send +
+/// Sync`).
 pub trait Permute {
     /// Number of elements.
     fn element_count(&self) -> usize;
@@ -13,16 +15,28 @@ pub trait Permute {
     fn permute(&mut self, new_to_old: &[u32]);
 }
 
-impl<T: Copy> Permute for Vec<T> {
+impl<T: Copy + Send + Sync> Permute for Vec<T> {
     fn element_count(&self) -> usize {
         self.len()
     }
 
+    /// In parallel from 4096 elements on (the same result either way).
     fn permute(&mut self, new_to_old: &[u32]) {
-        let reordered: Vec<T> = new_to_old.iter().map(|&old| self[old as usize]).collect();
+        let reordered: Vec<T> = if new_to_old.len() < PARALLEL_PERMUTE {
+            new_to_old.iter().map(|&old| self[old as usize]).collect()
+        } else {
+            let source = &*self;
+            new_to_old
+                .par_iter()
+                .map(|&old| source[old as usize])
+                .collect()
+        };
         *self = reordered;
     }
 }
+
+/// Elements from which a `Vec`'s [`Permute::permute`] gathers in parallel.
+const PARALLEL_PERMUTE: usize = 4096;
 
 /// A permutation of `0..n`: new position `k` holds old element `new_to_old()[k]`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -180,4 +194,29 @@ fn spread_bits(v: u64) -> u64 {
     x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
     x = (x | x << 2) & 0x1249_2492_4924_9249;
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_array_is_permuted_in_parallel_as_a_short_one_is_one_by_one() {
+        // A scrambling of 3 · PARALLEL_PERMUTE + 7 elements (7919 is prime to it).
+        let n = 3 * PARALLEL_PERMUTE + 7;
+        let new_to_old: Vec<u32> = (0..n).map(|k| ((k * 7919) % n) as u32).collect();
+        let perm = Permutation::from_new_to_old(new_to_old.clone()).unwrap();
+        let mut values: Vec<u64> = (0..n as u64).map(|v| v * v).collect();
+        perm.apply_all(&mut [&mut values]).unwrap();
+        assert!(values
+            .iter()
+            .zip(&new_to_old)
+            .all(|(&v, &old)| v == u64::from(old) * u64::from(old)));
+        let mut short: Vec<u64> = (0..5).collect();
+        Permutation::from_new_to_old(vec![4, 3, 2, 1, 0])
+            .unwrap()
+            .apply_all(&mut [&mut short])
+            .unwrap();
+        assert_eq!(short, [4, 3, 2, 1, 0]);
+    }
 }
