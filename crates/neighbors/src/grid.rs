@@ -795,6 +795,29 @@ pub(crate) mod lane_tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// `n` points spread over a cube `extent` wide by three irrational strides.
+    fn scattered(n: usize, extent: f32) -> Vec<Vec3> {
+        (0..n)
+            .map(|k| {
+                let t = k as f32;
+                Vec3::new(
+                    (t * 0.618_034).fract(),
+                    (t * 0.414_214).fract(),
+                    (t * 0.732_051).fract(),
+                ) * extent
+            })
+            .collect()
+    }
+
+    /// `points` in the order `table` sorted them into.
+    fn in_table_order(table: &BucketTable, points: &[Vec3]) -> Vec<Vec3> {
+        table
+            .sorted_indices()
+            .iter()
+            .map(|&i| points[i as usize])
+            .collect()
+    }
+
     #[test]
     fn a_table_knows_when_its_set_is_in_cell_order() {
         // A 10 × 10 × 5 lattice of spacing 0.05 m, stored in a scrambled order.
@@ -808,11 +831,7 @@ pub(crate) mod lane_tests {
         let mut table = BucketTable::default();
         table.rebuild(&g, &points);
         assert!(!table.in_cell_order);
-        let sorted: Vec<Vec3> = table
-            .sorted_indices()
-            .iter()
-            .map(|&i| points[i as usize])
-            .collect();
+        let sorted = in_table_order(&table, &points);
         table.rebuild(&g, &sorted);
         assert!(table.in_cell_order);
         assert!(table
@@ -826,25 +845,12 @@ pub(crate) mod lane_tests {
     fn the_in_order_table_is_the_counting_sorts_table() {
         // 3,000 scattered points in a 2 m cube at a 0.1 m radius: 8,000 cells, many empty,
         // more than one block of buckets and of positions.
-        let points: Vec<Vec3> = (0..3000)
-            .map(|k| {
-                let t = k as f32;
-                Vec3::new(
-                    (t * 0.618_034).fract(),
-                    (t * 0.414_214).fract(),
-                    (t * 0.732_051).fract(),
-                ) * 2.0
-            })
-            .collect();
+        let points = scattered(3000, 2.0);
         let g = GridGeometry::enclosing(&[&points], 0.1).unwrap();
         let mut table = BucketTable::default();
         table.rebuild(&g, &points);
         assert!(!table.in_cell_order && table.mode == Mode::Dense);
-        let sorted: Vec<Vec3> = table
-            .sorted_indices()
-            .iter()
-            .map(|&i| points[i as usize])
-            .collect();
+        let sorted = in_table_order(&table, &points);
         table.rebuild(&g, &sorted);
         assert!(table.in_cell_order);
         let mut counted = BucketTable {
@@ -861,18 +867,6 @@ pub(crate) mod lane_tests {
 
     #[test]
     fn the_bucket_order_is_the_tables_order() {
-        let scattered = |n: usize, extent: f32| -> Vec<Vec3> {
-            (0..n)
-                .map(|k| {
-                    let t = k as f32;
-                    Vec3::new(
-                        (t * 0.618_034).fract(),
-                        (t * 0.414_214).fract(),
-                        (t * 0.732_051).fract(),
-                    ) * extent
-                })
-                .collect()
-        };
         // Dense (8,000 cells for 3,000 points) and hashed (a 100 m cube at 0.1 m).
         for (points, mode_is_dense) in
             [(scattered(3000, 2.0), true), (scattered(500, 100.0), false)]
@@ -883,11 +877,7 @@ pub(crate) mod lane_tests {
             assert_eq!(table.mode == Mode::Dense, mode_is_dense);
             assert_eq!(bucket_order(&g, &points), table.sorted_indices());
             // In that order already: the identity, both ways.
-            let sorted: Vec<Vec3> = table
-                .sorted_indices()
-                .iter()
-                .map(|&i| points[i as usize])
-                .collect();
+            let sorted = in_table_order(&table, &points);
             table.rebuild(&g, &sorted);
             let identity: Vec<u32> = (0..points.len() as u32).collect();
             assert_eq!(table.sorted_indices(), identity);
