@@ -72,6 +72,7 @@ mod grid;
 mod list;
 mod permutation;
 mod points;
+mod scan4;
 #[cfg(target_arch = "x86_64")]
 mod scan8;
 mod search;

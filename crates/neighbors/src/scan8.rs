@@ -9,7 +9,8 @@
 //! from the lanes' hit mask ([`PACK`]) and stored eight at a time, the cursor advancing by the
 //! number of hits: no per-candidate branch or store.
 
-use crate::grid::{scan_range, RangeQuery, SCAN_SLACK};
+use crate::grid::{RangeQuery, SCAN_SLACK};
+use crate::scan4::scan_range;
 use std::arch::x86_64::{
     __m256, __m256i, _mm256_add_ps, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_cmpeq_epi32,
     _mm256_movemask_ps, _mm256_mul_ps, _mm256_permutevar8x32_epi32, _mm256_set1_epi32,
@@ -128,9 +129,10 @@ pub(crate) fn scan_ranges_avx2(
 #[cfg(test)]
 mod tests {
     use super::{scan_ranges_avx2, PACK};
-    use crate::grid::lane_tests::{by_axis, sphere_candidates};
-    use crate::grid::{four_lane_range_scan, RangeQuery, SCAN_SLACK};
+    use crate::grid::{RangeQuery, SCAN_SLACK};
     use crate::points::distance2;
+    use crate::scan4::four_lane_range_scan;
+    use crate::scan4::tests::{by_axis, sphere_candidates};
     use glam::Vec3;
     use proptest::prelude::*;
 

@@ -665,7 +665,7 @@ fn query_chunk(job: &QueryJob<'_>, c: usize, chunk: &mut ChunkSet, points: &[Vec
             };
             query_chunk_with(job, c, chunk, points, &range_scan);
         }
-        _ => query_chunk_with(job, c, chunk, points, &crate::grid::four_lane_range_scan),
+        _ => query_chunk_with(job, c, chunk, points, &crate::scan4::four_lane_range_scan),
     }
 }
 

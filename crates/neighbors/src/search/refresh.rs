@@ -163,7 +163,7 @@ impl NeighborSearch {
                             &mut scratch,
                             indices,
                             &mut end,
-                            &crate::grid::four_lane_range_scan,
+                            &crate::scan4::four_lane_range_scan,
                         );
                         sets[t].table.sort_gathered(&mut indices[start..end]);
                         if same_set {
