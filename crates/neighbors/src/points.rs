@@ -12,6 +12,29 @@ pub(crate) fn distance2(a: Vec3, b: Vec3) -> f32 {
     dx * dx + dy * dy + dz * dz
 }
 
+/// The candidates `row` strictly closer than `√radius2` to `p`, copied into `out` from
+/// `write` on, in order, one at a time; returns the new end (the search's `keep_within`
+/// where the eight-lane form does not run, and that form's last few). Local slices, so the
+/// loop keeps its bounds and pointers in registers (the candidates are checked against `out`
+/// once, up front).
+#[inline(always)]
+pub(crate) fn keep_within_one_by_one(
+    p: Vec3,
+    row: &[u32],
+    target: &[Vec3],
+    radius2: f32,
+    out: &mut [u32],
+    write: usize,
+) -> usize {
+    let out = &mut out[write..write + row.len()];
+    let mut kept = 0;
+    for &j in row {
+        out[kept] = j;
+        kept += usize::from(distance2(p, target[j as usize]) < radius2);
+    }
+    write + kept
+}
+
 /// Positions per block of a whole-set parallel test ([`first_non_finite`],
 /// `BucketTable::holds`): each block is one plain loop without branches.
 pub(crate) const TEST_BLOCK: usize = 4096;

@@ -7,14 +7,18 @@
 //!
 //! The kept candidates are packed to the front of the eight lanes by a permutation looked up
 //! from the lanes' hit mask ([`PACK`]) and stored eight at a time, the cursor advancing by the
-//! number of hits: no per-candidate branch or store.
+//! number of hits: no per-candidate branch or store. [`keep_within_avx2`] applies the same
+//! test to a row of candidate indices (the Verlet skin's filter), loading each candidate's
+//! position by its index.
 
 use crate::grid::{RangeQuery, SCAN_SLACK};
+use crate::points::keep_within_one_by_one;
 use crate::scan4::scan_range;
+use glam::Vec3;
 use std::arch::x86_64::{
     __m256, __m256i, _mm256_add_ps, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_cmpeq_epi32,
     _mm256_movemask_ps, _mm256_mul_ps, _mm256_permutevar8x32_epi32, _mm256_set1_epi32,
-    _mm256_set1_ps, _mm256_sub_ps, _CMP_LT_OQ,
+    _mm256_set1_ps, _mm256_setr_ps, _mm256_sub_ps, _CMP_LT_OQ,
 };
 
 /// Lanes of one step.
@@ -126,9 +130,67 @@ pub(crate) fn scan_ranges_avx2(
     write
 }
 
+/// The candidates `row` strictly closer than `√radius2` to `p`, copied into `out` from
+/// `write` on, in order, eight candidates at a time (their positions read from `target` by
+/// index); returns the new end. The same lists as the one-pair filter
+/// ([`keep_within_one_by_one`]), with each squared distance rounded as
+/// `points::distance2` rounds it. `out` needs only `row.len()` entries from `write`: a step stores
+/// eight lanes at the cursor, which never runs ahead of the candidates read, and the last
+/// `row.len() % 8` go one by one.
+#[target_feature(enable = "avx,avx2,popcnt")]
+#[inline]
+pub(crate) fn keep_within_avx2(
+    p: Vec3,
+    row: &[u32],
+    target: &[Vec3],
+    radius2: f32,
+    out: &mut [u32],
+    write: usize,
+) -> usize {
+    let out = &mut out[write..write + row.len()];
+    let (px, py, pz) = (
+        _mm256_set1_ps(p.x),
+        _mm256_set1_ps(p.y),
+        _mm256_set1_ps(p.z),
+    );
+    let r2 = _mm256_set1_ps(radius2);
+    let groups = row.chunks_exact(LANES);
+    let rest = groups.remainder();
+    let mut kept = 0;
+    for ids in groups {
+        let ids: [u32; LANES] = ids.try_into().expect("eight indices");
+        let [a, b, c, d, e, f, g, h] = [
+            target[ids[0] as usize],
+            target[ids[1] as usize],
+            target[ids[2] as usize],
+            target[ids[3] as usize],
+            target[ids[4] as usize],
+            target[ids[5] as usize],
+            target[ids[6] as usize],
+            target[ids[7] as usize],
+        ];
+        let dx = _mm256_sub_ps(px, _mm256_setr_ps(a.x, b.x, c.x, d.x, e.x, f.x, g.x, h.x));
+        let dy = _mm256_sub_ps(py, _mm256_setr_ps(a.y, b.y, c.y, d.y, e.y, f.y, g.y, h.y));
+        let dz = _mm256_sub_ps(pz, _mm256_setr_ps(a.z, b.z, c.z, d.z, e.z, f.z, g.z, h.z));
+        let d2 = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+            _mm256_mul_ps(dz, dz),
+        );
+        let hits = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d2, r2)) as u32;
+        let order: __m256i = bytemuck::cast(PACK[hits as usize]);
+        let j: __m256i = bytemuck::cast(ids);
+        let packed: [u32; LANES] = bytemuck::cast(_mm256_permutevar8x32_epi32(j, order));
+        // `kept` is at most the candidates read before this group, so the eight entries
+        // stored here end within the group's own slots.
+        out[kept..kept + LANES].copy_from_slice(&packed);
+        kept += hits.count_ones() as usize;
+    }
+    keep_within_one_by_one(p, rest, target, radius2, out, kept) + write
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{scan_ranges_avx2, PACK};
+    use super::{keep_within_avx2, scan_ranges_avx2, PACK};
     use crate::grid::{RangeQuery, SCAN_SLACK};
     use crate::points::distance2;
     use crate::scan4::four_lane_range_scan;
@@ -162,6 +224,30 @@ mod tests {
             }
             _ => {
                 let _ = (query, ranges, room);
+                None
+            }
+        }
+    }
+
+    /// The eight-lane row filter where the processor has AVX2, else `None`.
+    #[multiversion::multiversion(targets("x86_64+avx+avx2+popcnt"))]
+    fn eight_lane_filter(
+        p: Vec3,
+        row: &[u32],
+        target: &[Vec3],
+        radius2: f32,
+        out: &mut [u32],
+        write: usize,
+    ) -> Option<usize> {
+        multiversion::target::match_target! {
+            // SAFETY: as in `search::query_chunk`: compiled only where the features are on.
+            "x86_64+avx+avx2+popcnt" => {
+                #[allow(unused_unsafe)]
+                let end = unsafe { keep_within_avx2(p, row, target, radius2, out, write) };
+                Some(end)
+            }
+            _ => {
+                let _ = (p, row, target, radius2, out, write);
                 None
             }
         }
@@ -215,6 +301,35 @@ mod tests {
                 prop_assert_eq!(&room[..kept], &expected[..]);
             }
             prop_assert_eq!(sentinel[0], u32::MAX);
+        }
+
+        /// A row of candidate indices (any length, repeats, any order) into points on a
+        /// sphere of the radius, scaled within a few ulps of 1: the eight-lane filter keeps
+        /// exactly the candidates the one-pair test keeps, in order, after what `out` already
+        /// holds, and writes nothing past the row's length.
+        #[test]
+        fn eight_lane_filter_keeps_what_the_one_pair_test_keeps(
+            centre in prop::array::uniform3(-10.0f32..10.0),
+            radius in 0.01f32..1.0,
+            dirs in prop::collection::vec((prop::array::uniform3(-1.0f32..1.0), -4i32..=4), 1..40),
+            row in prop::collection::vec(0usize..1000, 0..70),
+            write in 0usize..5,
+        ) {
+            let p = Vec3::from_array(centre);
+            let points = sphere_candidates(p, radius, &dirs);
+            let row: Vec<u32> = row.iter().map(|&j| (j % points.len()) as u32).collect();
+            let expected: Vec<u32> = row
+                .iter()
+                .copied()
+                .filter(|&j| distance2(p, points[j as usize]) < radius * radius)
+                .collect();
+            let mut out = vec![7u32; write + row.len() + 1];
+            let (room, sentinel) = out.split_at_mut(write + row.len());
+            if let Some(end) = eight_lane_filter(p, &row, &points, radius * radius, room, write) {
+                prop_assert_eq!(&room[write..end], &expected[..]);
+                prop_assert!(room[..write].iter().all(|&v| v == 7));
+            }
+            prop_assert_eq!(sentinel[0], 7);
         }
     }
 }

@@ -6,7 +6,6 @@ use crate::filter::PairFilter;
 use crate::grid::{BucketTable, GridGeometry, RangeQuery, RangeScan};
 use crate::list::NeighborList;
 use crate::permutation::Permutation;
-use crate::points::distance2;
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -747,9 +746,10 @@ fn query_chunk_with<S: RangeScan>(
 }
 
 /// Copies the candidates `row` strictly closer than `√radius2` to `p` into `out` from
-/// `write` on, in order; returns the new end. Local slices, so the loop keeps its bounds and
-/// pointers in registers (the candidates are checked against `out` once, up front).
-#[inline(always)]
+/// `write` on, in order; returns the new end. Compiled for AVX2 too and run so where the
+/// processor has it (picked once, at run time): eight candidates at a time there
+/// (`scan8::keep_within_avx2`), one by one elsewhere, the same lists.
+#[multiversion::multiversion(targets("x86_64+avx+avx2+popcnt"))]
 fn keep_within(
     p: Vec3,
     row: &[u32],
@@ -758,13 +758,18 @@ fn keep_within(
     out: &mut [u32],
     write: usize,
 ) -> usize {
-    let out = &mut out[write..write + row.len()];
-    let mut kept = 0;
-    for &j in row {
-        out[kept] = j;
-        kept += usize::from(distance2(p, target[j as usize]) < radius2);
+    multiversion::target::match_target! {
+        "x86_64+avx+avx2+popcnt" => {
+            // SAFETY: as in `query_chunk`: this arm is compiled only where AVX, AVX2 and
+            // POPCNT are enabled.
+            #[allow(unused_unsafe)]
+            let end = unsafe {
+                crate::scan8::keep_within_avx2(p, row, target, radius2, out, write)
+            };
+            end
+        }
+        _ => crate::points::keep_within_one_by_one(p, row, target, radius2, out, write),
     }
-    write + kept
 }
 
 /// The two largest squared moves seen (0 when fewer). Order-independent, so a parallel
