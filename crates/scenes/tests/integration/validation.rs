@@ -143,8 +143,11 @@ fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
     assert_eq!(light["max_penetrated_fluid_particles"].as_u64(), Some(0));
     // A tenth heavier than the water, it sinks to the floor, then squeezes out the last
     // layers of water under it only slowly (SPH at a 1 cm fluid spacing: measured 1.6 cm above
-    // the floor at 2 s, 1.3 cm at 3 s, still descending ~2 mm/s). By 2 s it has sunk to at
-    // most two fluid spacings (two layers of water) above the floor, from its start 0.12 m up.
+    // the floor at 2 s, 1.3 cm at 3 s, still descending ~2 mm/s; 1.94 cm at 2 s on 2026-12-22,
+    // 73810a1, and 2.05 cm with the force and density sums rounded in another order, so this
+    // bound is at the edge of what rounding moves: docs/performance.md, 2026-12-22, fifth
+    // session). By 2 s it has sunk to at most two fluid spacings (two layers of water) above
+    // the floor, from its start 0.12 m up.
     let heavy = falling_box_run(1.1, 2.0);
     let spacing = 0.01;
     let gap = heavy["floor_gap_m"].as_f64().unwrap();
