@@ -398,22 +398,40 @@ pub(crate) fn bucket_order(g: &GridGeometry, positions: &[Vec3]) -> Vec<u32> {
     if ascending(&buckets) {
         return (0..n as u32).into_par_iter().collect();
     }
-    let mut ends = vec![0u32; table_len + 1];
-    for &b in &buckets {
-        ends[b as usize] += 1;
+    let mut order = vec![0u32; n];
+    counting_sort(&buckets, table_len, &mut Vec::new(), |i, slot| {
+        order[slot] = i as u32
+    });
+    order
+}
+
+/// A stable counting sort of the indices by `buckets` into `table_len` buckets: counts, an
+/// inclusive prefix sum (the bucket ends), then a reverse scatter that calls `place(i, slot)`
+/// for each index `i` with its sorted slot, decrementing each end down to its bucket's start.
+/// Leaves `starts` (resized to `table_len + 1`) with each bucket's start and `n` last.
+#[inline(always)]
+fn counting_sort(
+    buckets: &[u32],
+    table_len: usize,
+    starts: &mut Vec<u32>,
+    mut place: impl FnMut(usize, usize),
+) {
+    starts.clear();
+    starts.resize(table_len + 1, 0);
+    for &b in buckets {
+        starts[b as usize] += 1;
     }
     let mut running = 0u32;
-    for end in ends.iter_mut() {
-        running += *end;
-        *end = running;
+    for s in starts.iter_mut() {
+        running += *s;
+        *s = running;
     }
-    let mut order = vec![0u32; n];
     for (i, &b) in buckets.iter().enumerate().rev() {
-        let end = &mut ends[b as usize];
-        *end -= 1;
-        order[*end as usize] = i as u32;
+        let start = &mut starts[b as usize];
+        *start -= 1;
+        place(i, *start as usize);
     }
-    order
+    starts[table_len] = buckets.len() as u32;
 }
 
 impl BucketTable {
@@ -461,38 +479,23 @@ impl BucketTable {
         self.buckets = buckets;
     }
 
-    /// The table of `positions` in `buckets` by a stable counting sort: counts, inclusive
-    /// prefix sum (= bucket ends), then a reverse scatter that decrements each end down to the
-    /// bucket's start.
+    /// The table of `positions` in `buckets` by a stable [`counting_sort`].
     fn rebuild_by_counting(&mut self, buckets: &[u32], positions: &[Vec3], table_len: usize) {
         let n = positions.len();
-        self.starts.clear();
-        self.starts.resize(table_len + 1, 0);
-        for &b in buckets {
-            self.starts[b as usize] += 1;
-        }
         self.in_cell_order = false;
-        let mut running = 0u32;
-        for s in self.starts.iter_mut() {
-            running += *s;
-            *s = running;
-        }
         self.sorted_index.resize(n, 0);
         for axis in &mut self.sorted_xyz {
             axis.resize(n, 0.0);
         }
         self.sorted_rank.resize(n, 0);
         let [xs, ys, zs] = &mut self.sorted_xyz;
-        for i in (0..n).rev() {
-            let b = buckets[i] as usize;
-            self.starts[b] -= 1;
-            let slot = self.starts[b] as usize;
-            self.sorted_index[slot] = i as u32;
-            self.sorted_rank[i] = slot as u32;
+        let (sorted_index, sorted_rank) = (&mut self.sorted_index, &mut self.sorted_rank);
+        counting_sort(buckets, table_len, &mut self.starts, |i, slot| {
+            sorted_index[slot] = i as u32;
+            sorted_rank[i] = slot as u32;
             let p = positions[i];
             (xs[slot], ys[slot], zs[slot]) = (p.x, p.y, p.z);
-        }
-        self.starts[table_len] = n as u32;
+        });
     }
 
     /// The dense table of `positions` whose `buckets` are ascending: each bucket's start is
