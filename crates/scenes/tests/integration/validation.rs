@@ -112,7 +112,7 @@ fn dam_break_front_follows_the_experiments() {
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
 }
 
-fn falling_box_run(specific_gravity: f32, duration: f64) -> Map<String, Value> {
+fn falling_box_run(specific_gravity: f32, duration: f64) -> (Map<String, Value>, MetricsTable) {
     let scene = builtin("falling-box")
         .unwrap()
         .with_override("output.frames=false")
@@ -121,7 +121,7 @@ fn falling_box_run(specific_gravity: f32, duration: f64) -> Map<String, Value> {
         .unwrap()
         .with_override(&format!("bodies.0.specific_gravity={specific_gravity}"))
         .unwrap();
-    run_scene(&scene).0
+    run_scene(&scene)
 }
 
 #[test]
@@ -129,7 +129,7 @@ fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
     // The scene's 2 s: measured 0.681, settled at 0.52 s (2026-12-16); 0.647 at 4 s earlier.
     // The bound is a tenth of Archimedes' 0.7: the floating depth moves by a few hundredths
     // with rounding (neighbour and wall order).
-    let light = falling_box_run(0.7, 2.0);
+    let (light, _) = falling_box_run(0.7, 2.0);
     let fraction = light["submerged_fraction"].as_f64().unwrap();
     assert!(
         (fraction - 0.7).abs() <= 0.07,
@@ -141,20 +141,39 @@ fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
         "s = 0.7 box had not settled: {settled:?}"
     );
     assert_eq!(light["max_penetrated_fluid_particles"].as_u64(), Some(0));
-    // A tenth heavier than the water, it sinks to the floor, then squeezes out the last
-    // layers of water under it only slowly (SPH at a 1 cm fluid spacing: measured 1.6 cm above
-    // the floor at 2 s, 1.3 cm at 3 s, still descending ~2 mm/s; 1.94 cm at 2 s on 2026-12-22,
-    // 73810a1, and 2.05 cm with the force and density sums rounded in another order, so this
-    // bound is at the edge of what rounding moves: docs/performance.md, 2026-12-22, fifth
-    // session). By 2 s it has sunk to at most two fluid spacings (two layers of water) above
-    // the floor, from its start 0.12 m up.
-    let heavy = falling_box_run(1.1, 2.0);
+    // A tenth heavier than the water, it has no floating equilibrium: once the splash of its
+    // entry has died down nothing can lift it, so it only goes down, and it ends on the floor
+    // with the last layers of water under it still draining (SPH at a 1 cm fluid spacing:
+    // 1.94 cm above the floor at 2 s on 2026-12-22, 1.3 cm at 3 s, descending ~2 mm/s). How
+    // far the film has drained by 2 s moves with rounding by about a millimetre (2.05 cm
+    // with the force and density sums added in another order: docs/performance.md,
+    // 2026-12-22, fifth session), so the bound is three fluid spacings, a layer of margin
+    // over that, and well under the 7 cm under the floating s = 0.7 box (0.7 of its 3 cm
+    // height below the 9 cm surface). The descent
+    // is what tells sinking from floating: from 0.5 s on, every frame's centroid is below
+    // the one before (measured: at least 0.11 mm a frame over the last second).
+    let (heavy, table) = falling_box_run(1.1, 2.0);
     let spacing = 0.01;
     let gap = heavy["floor_gap_m"].as_f64().unwrap();
     assert!(
-        gap < 2.0 * spacing,
+        gap < 3.0 * spacing,
         "s = 1.1 box stays {gap} m above the floor"
     );
+    let times = table.column("time_s").unwrap();
+    let heights = table.column("body_centroid_y_m").unwrap();
+    let after_entry: Vec<(f64, f64)> = times
+        .into_iter()
+        .zip(heights)
+        .filter(|&(t, _)| t >= 0.5)
+        .collect();
+    assert!(after_entry.len() >= 50, "{} frames", after_entry.len());
+    for pair in after_entry.windows(2) {
+        let ((t0, y0), (t1, y1)) = (pair[0], pair[1]);
+        assert!(
+            y1 < y0,
+            "s = 1.1 box rose from {y0} m at {t0} s to {y1} m at {t1} s"
+        );
+    }
     assert!(heavy["submerged_fraction"].as_f64().unwrap() > 0.99);
 }
 
@@ -170,7 +189,7 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
         .unwrap()
         .with_override("duration=3.0")
         .unwrap();
-    let (m, _) = run_scene(&scene);
+    let (m, table) = run_scene(&scene);
     let pulses = m["pulses"].as_u64().unwrap();
     assert!(pulses >= 5, "{pulses} pulses");
     let per_pulse: Vec<f64> = m["pulse_displacements_m"]
@@ -186,8 +205,22 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
         per_pulse.iter().all(|&d| d > 0.25 * mean),
         "per-pulse displacements {per_pulse:?} (mean {mean})"
     );
-    // The water stays calm and in the tank.
-    assert!(m["max_speed_m_s"].as_f64().unwrap() < 1.0);
+    // The water stays in the weakly compressible regime and in the tank: the state equation
+    // keeps the density within about (v/c)² of its rest value, the 1 % that WCSPH is built
+    // for, only while the flow stays below a tenth of the sound speed (Monaghan), so no fluid
+    // particle may move faster than c/10 = 2 m/s (the scene's c = 20 m/s) in any frame
+    // after the settling. Measured 2026-12-22: at most 0.55 m/s (0.5 s), 0.25 m/s in the last
+    // frame; 1.02 m/s in the last frame with the force and density sums added in another
+    // order (docs/performance.md, 2026-12-22, fifth session).
+    let sound_speed = 20.0;
+    let times = table.column("time_s").unwrap();
+    let speeds = table.column("max_speed_m_s").unwrap();
+    for (t, speed) in times.into_iter().zip(speeds) {
+        assert!(
+            t < 0.3 || speed < 0.1 * sound_speed,
+            "a fluid particle moves at {speed} m/s at {t} s"
+        );
+    }
     assert_eq!(m["max_outside_tank_particles"].as_u64(), Some(0));
     // No fluid particle crosses the bell over the ten pulses, even once the bell's top comes
     // close under the lid (the paper's claim for Fig. 4-5; before the coupling's pressure
