@@ -31,6 +31,13 @@ pub struct PhaseTimes {
     /// Steps whose neighbour search, with a skin, searched only the few particles that moved
     /// far since the last scan and kept everyone else's candidates (no grid scan).
     pub search_refreshes: u64,
+    /// The part of [`search`](Self::search) spent in the steps counted by
+    /// [`search_rebuilds`](Self::search_rebuilds).
+    pub search_rebuild_time: Duration,
+    /// The part of [`search`](Self::search) spent in the steps counted by
+    /// [`search_refreshes`](Self::search_refreshes). The rest of it went to the steps that
+    /// only filtered the skin's candidates.
+    pub search_refresh_time: Duration,
 }
 
 impl PhaseTimes {
@@ -70,10 +77,12 @@ impl Lap {
         Self(Instant::now())
     }
 
-    /// Adds the time since the last lap to `phase` and starts the next lap.
-    pub(crate) fn lap(&mut self, phase: &mut Duration) {
+    /// Adds the time since the last lap to `phase` and starts the next lap; returns that time.
+    pub(crate) fn lap(&mut self, phase: &mut Duration) -> Duration {
         let now = Instant::now();
-        *phase += now - self.0;
+        let elapsed = now - self.0;
+        *phase += elapsed;
         self.0 = now;
+        elapsed
     }
 }

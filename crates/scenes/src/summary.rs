@@ -92,6 +92,33 @@ pub(crate) fn phase_ms_per_step(times: &springsph_fluid::PhaseTimes) -> BTreeMap
         "search_refreshes_per_step".into(),
         times.search_refreshes as f64 / steps,
     );
+    // The search's milliseconds per step of each kind: a grid scan, a refresh of the fast
+    // particles, a filter of the skin's candidates (the reorders every `reorder_interval`
+    // steps count in the kind of their step).
+    let ms_each = |time: std::time::Duration, count: u64| {
+        (count > 0).then(|| time.as_secs_f64() * 1e3 / count as f64)
+    };
+    let filters = times
+        .steps
+        .saturating_sub(times.search_rebuilds + times.search_refreshes);
+    let filter_time = times
+        .search
+        .saturating_sub(times.search_rebuild_time + times.search_refresh_time);
+    for (key, value) in [
+        (
+            "search_ms_per_rebuild",
+            ms_each(times.search_rebuild_time, times.search_rebuilds),
+        ),
+        (
+            "search_ms_per_refresh",
+            ms_each(times.search_refresh_time, times.search_refreshes),
+        ),
+        ("search_ms_per_filter", ms_each(filter_time, filters)),
+    ] {
+        if let Some(value) = value {
+            out.insert(key.into(), value);
+        }
+    }
     if times.pressure_iterations > 0 {
         out.insert(
             "pressure_iterations_per_step".into(),
@@ -99,4 +126,46 @@ pub(crate) fn phase_ms_per_step(times: &springsph_fluid::PhaseTimes) -> BTreeMap
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn the_search_is_split_by_the_kind_of_step() {
+        let ms = Duration::from_millis;
+        let times = springsph_fluid::PhaseTimes {
+            search: ms(100),
+            steps: 20,
+            search_rebuilds: 4,
+            search_refreshes: 6,
+            search_rebuild_time: ms(60),
+            search_refresh_time: ms(30),
+            ..Default::default()
+        };
+        let out = phase_ms_per_step(&times);
+        let close = |key: &str, expected: f64| {
+            let value = out[key];
+            assert!((value - expected).abs() < 1e-9, "{key}: {value}");
+        };
+        close("search", 5.0);
+        close("search_ms_per_rebuild", 15.0);
+        close("search_ms_per_refresh", 5.0);
+        // The other 10 steps filtered, in the other 10 ms.
+        close("search_ms_per_filter", 1.0);
+        // Without a skin every step is a rebuild: no refresh or filter figure.
+        let plain = springsph_fluid::PhaseTimes {
+            search: ms(40),
+            steps: 10,
+            search_rebuilds: 10,
+            search_rebuild_time: ms(40),
+            ..Default::default()
+        };
+        let out = phase_ms_per_step(&plain);
+        assert_eq!(out["search_ms_per_rebuild"], 4.0);
+        assert!(!out.contains_key("search_ms_per_refresh"));
+        assert!(!out.contains_key("search_ms_per_filter"));
+    }
 }

@@ -400,9 +400,16 @@ impl FluidSolver {
             partner.set_masses(input, self.params.rest_density);
         }
         let counts = self.search.counts();
-        self.phase_times.search_rebuilds += counts.rebuilds - counts_before.rebuilds;
-        self.phase_times.search_refreshes += counts.refreshes - counts_before.refreshes;
-        lap.lap(&mut self.phase_times.search);
+        let rebuilt = counts.rebuilds > counts_before.rebuilds;
+        let refreshed = counts.refreshes > counts_before.refreshes;
+        self.phase_times.search_rebuilds += u64::from(rebuilt);
+        self.phase_times.search_refreshes += u64::from(refreshed);
+        let searched = lap.lap(&mut self.phase_times.search);
+        if rebuilt {
+            self.phase_times.search_rebuild_time += searched;
+        } else if refreshed {
+            self.phase_times.search_refresh_time += searched;
+        }
         if self.params.solver.is_incompressible() {
             self.step_iisph(partners, lap)
         } else {
