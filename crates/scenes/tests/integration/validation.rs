@@ -148,8 +148,8 @@ fn falling_box_floats_as_archimedes_says_and_a_heavy_one_sinks() {
     // far the film has drained by 2 s moves with rounding by about a millimetre (2.05 cm
     // with the force and density sums added in another order: docs/performance.md,
     // 2026-12-22, fifth session), so the bound is three fluid spacings, a layer of margin
-    // over that, and well under the 7 cm under the floating s = 0.7 box (0.7 of its 3 cm
-    // height below the 9 cm surface). The descent
+    // over that, and well under the 6.8 cm under the floating s = 0.7 box (measured
+    // 2026-12-22; 0.7 of its 3 cm height below the 9 cm surface). The descent
     // is what tells sinking from floating: from 0.5 s on, every frame's centroid is below
     // the one before (measured: at least 0.11 mm a frame over the last second).
     let (heavy, table) = falling_box_run(1.1, 2.0);
