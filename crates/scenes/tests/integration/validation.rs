@@ -212,12 +212,12 @@ fn jellyfish_swims_forward_pulse_after_pulse() {
     // after the settling. Measured 2026-12-22: at most 0.55 m/s (0.5 s), 0.25 m/s in the last
     // frame; 1.02 m/s in the last frame with the force and density sums added in another
     // order (docs/performance.md, 2026-12-22, fifth session).
-    let sound_speed = 20.0;
+    let sound_speed = f64::from(scene.fluid.sound_speed);
     let times = table.column("time_s").unwrap();
     let speeds = table.column("max_speed_m_s").unwrap();
     for (t, speed) in times.into_iter().zip(speeds) {
         assert!(
-            t < 0.3 || speed < 0.1 * sound_speed,
+            t < scene.settle_time || speed < 0.1 * sound_speed,
             "a fluid particle moves at {speed} m/s at {t} s"
         );
     }
