@@ -16,9 +16,11 @@ use crate::points::keep_within_one_by_one;
 use crate::scan4::scan_range;
 use glam::Vec3;
 use std::arch::x86_64::{
-    __m256, __m256i, _mm256_add_ps, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_cmpeq_epi32,
+    __m256, __m256i, _mm256_add_ps, _mm256_castps128_ps256, _mm256_castsi256_ps, _mm256_cmp_ps,
+    _mm256_cmpeq_epi32, _mm256_insertf128_ps, _mm256_min_epu32, _mm256_movemask_epi8,
     _mm256_movemask_ps, _mm256_mul_ps, _mm256_permutevar8x32_epi32, _mm256_set1_epi32,
-    _mm256_set1_ps, _mm256_setr_ps, _mm256_sub_ps, _CMP_LT_OQ,
+    _mm256_set1_ps, _mm256_setr_ps, _mm256_shuffle_ps, _mm256_sub_ps, _mm256_unpackhi_ps,
+    _mm256_unpacklo_ps, _mm_loadu_ps, _CMP_LT_OQ,
 };
 
 /// Lanes of one step.
@@ -154,31 +156,38 @@ pub(crate) fn keep_within_avx2(
         _mm256_set1_ps(p.z),
     );
     let r2 = _mm256_set1_ps(radius2);
+    // A candidate with a particle after it has its `x, y, z` and that particle's `x` as 16
+    // readable bytes: one vector load instead of three scalar ones and their inserts.
+    let coordinates = target.as_ptr().cast::<f32>();
+    let has_next = target.len() >= 2;
+    let last_with_next = _mm256_set1_epi32(target.len().saturating_sub(2) as u32 as i32);
     let groups = row.chunks_exact(LANES);
     let rest = groups.remainder();
     let mut kept = 0;
     for ids in groups {
+        let j = load8_ids(ids, 0);
         let ids: [u32; LANES] = ids.try_into().expect("eight indices");
-        let [a, b, c, d, e, f, g, h] = [
-            target[ids[0] as usize],
-            target[ids[1] as usize],
-            target[ids[2] as usize],
-            target[ids[3] as usize],
-            target[ids[4] as usize],
-            target[ids[5] as usize],
-            target[ids[6] as usize],
-            target[ids[7] as usize],
-        ];
-        let dx = _mm256_sub_ps(px, _mm256_setr_ps(a.x, b.x, c.x, d.x, e.x, f.x, g.x, h.x));
-        let dy = _mm256_sub_ps(py, _mm256_setr_ps(a.y, b.y, c.y, d.y, e.y, f.y, g.y, h.y));
-        let dz = _mm256_sub_ps(pz, _mm256_setr_ps(a.z, b.z, c.z, d.z, e.z, f.z, g.z, h.z));
+        // All eight at most `len − 2` (unsigned), so each load below stays in `target`.
+        let all_have_next = has_next
+            && _mm256_movemask_epi8(_mm256_cmpeq_epi32(_mm256_min_epu32(j, last_with_next), j))
+                == -1;
+        let [x, y, z] = if all_have_next {
+            // SAFETY: `Vec3` is three packed `f32` (asserted below), so particle `i`'s
+            // coordinates start at `coordinates + 3 i`; every index is at most `len − 2`, so
+            // the 16 bytes from there end within particle `i + 1`, inside `target`.
+            unsafe { gather_xyz_by_vectors(coordinates, &ids) }
+        } else {
+            gather_xyz_by_values(target, &ids)
+        };
+        let dx = _mm256_sub_ps(px, x);
+        let dy = _mm256_sub_ps(py, y);
+        let dz = _mm256_sub_ps(pz, z);
         let d2 = _mm256_add_ps(
             _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
             _mm256_mul_ps(dz, dz),
         );
         let hits = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d2, r2)) as u32;
         let order: __m256i = bytemuck::cast(PACK[hits as usize]);
-        let j: __m256i = bytemuck::cast(ids);
         let packed: [u32; LANES] = bytemuck::cast(_mm256_permutevar8x32_epi32(j, order));
         // `kept` is at most the candidates read before this group, so the eight entries
         // stored here end within the group's own slots.
@@ -186,6 +195,61 @@ pub(crate) fn keep_within_avx2(
         kept += hits.count_ones() as usize;
     }
     keep_within_one_by_one(p, rest, target, radius2, out, kept) + write
+}
+
+// `gather_xyz_by_vectors` reads a `Vec3` slice as packed `f32` triples.
+const _: () = assert!(
+    std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4,
+    "Vec3 must be three packed f32"
+);
+
+/// The `x`, `y` and `z` of the eight particles `ids` as three registers, lane `k` from
+/// `ids[k]`: each particle's coordinates (and the next one's `x`, unused) as one 16-byte load
+/// from `coordinates` (`x, y, z` of every particle end to end), then a transpose. Bounds
+/// checks on the eight loads cost most of what the loads save (measured in
+/// docs/performance.md, seventh session), so the caller checks the eight indices at once.
+///
+/// # Safety
+/// The processor has AVX, and for every index `i` in `ids` the 16 bytes from
+/// `coordinates + 3 i` are readable `f32`s.
+#[target_feature(enable = "avx,avx2")]
+#[inline]
+unsafe fn gather_xyz_by_vectors(coordinates: *const f32, ids: &[u32; LANES]) -> [__m256; 3] {
+    // SAFETY: the caller's contract: 16 readable bytes from each particle's `x`.
+    let load = |k: usize| unsafe { _mm_loadu_ps(coordinates.add(3 * ids[k] as usize)) };
+    // Rows of two particles each, `k` in the low half and `k + 4` in the high one.
+    let r0 = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(load(0)), load(4));
+    let r1 = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(load(1)), load(5));
+    let r2 = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(load(2)), load(6));
+    let r3 = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(load(3)), load(7));
+    let (t0, t1) = (_mm256_unpacklo_ps(r0, r1), _mm256_unpacklo_ps(r2, r3));
+    let (t2, t3) = (_mm256_unpackhi_ps(r0, r1), _mm256_unpackhi_ps(r2, r3));
+    [
+        _mm256_shuffle_ps::<0x44>(t0, t1),
+        _mm256_shuffle_ps::<0xee>(t0, t1),
+        _mm256_shuffle_ps::<0x44>(t2, t3),
+    ]
+}
+
+/// [`gather_xyz_by_vectors`] one coordinate at a time, for any indices into `target`.
+#[target_feature(enable = "avx,avx2")]
+#[inline]
+fn gather_xyz_by_values(target: &[Vec3], ids: &[u32; LANES]) -> [__m256; 3] {
+    let [a, b, c, d, e, f, g, h] = [
+        target[ids[0] as usize],
+        target[ids[1] as usize],
+        target[ids[2] as usize],
+        target[ids[3] as usize],
+        target[ids[4] as usize],
+        target[ids[5] as usize],
+        target[ids[6] as usize],
+        target[ids[7] as usize],
+    ];
+    [
+        _mm256_setr_ps(a.x, b.x, c.x, d.x, e.x, f.x, g.x, h.x),
+        _mm256_setr_ps(a.y, b.y, c.y, d.y, e.y, f.y, g.y, h.y),
+        _mm256_setr_ps(a.z, b.z, c.z, d.z, e.z, f.z, g.z, h.z),
+    ]
 }
 
 #[cfg(test)]
@@ -249,6 +313,42 @@ mod tests {
             _ => {
                 let _ = (p, row, target, radius2, out, write);
                 None
+            }
+        }
+    }
+
+    /// Sets of one, two and three particles, rows of every index over and over: the groups
+    /// that hold the last particle (which has no 16 bytes after its `x`) go the long way, and
+    /// every group keeps what the one-pair test keeps.
+    #[test]
+    fn the_last_particle_of_a_set_is_filtered_like_the_others() {
+        let p = Vec3::new(0.1, -0.2, 0.3);
+        let all = [
+            Vec3::new(0.15, -0.2, 0.3),
+            Vec3::new(0.1, 0.9, 0.3),
+            Vec3::new(0.1, -0.2, 0.35),
+        ];
+        for n in 1..=all.len() {
+            let target = &all[..n];
+            for last_only in [false, true] {
+                let row: Vec<u32> = (0..19u32)
+                    .map(|k| {
+                        if last_only {
+                            n as u32 - 1
+                        } else {
+                            k % n as u32
+                        }
+                    })
+                    .collect();
+                let expected: Vec<u32> = row
+                    .iter()
+                    .copied()
+                    .filter(|&j| distance2(p, target[j as usize]) < 0.01)
+                    .collect();
+                let mut out = vec![0u32; row.len()];
+                if let Some(end) = eight_lane_filter(p, &row, target, 0.01, &mut out, 0) {
+                    assert_eq!(&out[..end], &expected[..], "{n} particles");
+                }
             }
         }
     }
