@@ -243,7 +243,9 @@ pub struct FluidParams {
     pub gravity: [f32; 3],
     /// Time-step policy.
     pub time_step: TimeStepPolicy,
-    /// Reorder particles into grid-cell order every this many steps (0: never).
+    /// Reorder particles into grid-cell order every this many steps (0: never). With the
+    /// Verlet skin on (`search_skin > 0`), any non-zero value reorders just before each
+    /// grid scan of the search instead, when the lists are rebuilt anyway.
     pub reorder_interval: u32,
     /// Verlet skin of the neighbour search, as a fraction of the support radius (0: off).
     /// With a skin `s·h`, the grid is scanned for pairs closer than `(1 + s)·h` only when the

@@ -71,6 +71,8 @@ pub struct NeighborSearch {
     recent_rescans: u8,
     /// Updates left that scan without the skin, after it rescanned at most recent updates.
     plain_updates_left: u32,
+    /// The plan [`next_update_scans`](Self::next_update_scans) chose for the next update.
+    prepared: Option<Plan>,
     /// Per set, for a partial refresh: the particles that moved at least half the skin since
     /// the last scan, ascending.
     fast: Vec<Vec<u32>>,
@@ -143,6 +145,7 @@ impl NeighborSearch {
             counts: SearchCounts::default(),
             recent_rescans: 0,
             plain_updates_left: 0,
+            prepared: None,
             fast: Vec::new(),
             fast_slot: Vec::new(),
             extra_starts: Vec::new(),
@@ -321,10 +324,11 @@ impl NeighborSearch {
         } else {
             // A non-finite position counts as an infinite move, so the scan, which checks
             // every position, reports it.
-            let plan = if self.candidates_valid {
-                self.plan(positions)
-            } else {
-                Plan::Rescan
+            let prepared = self.prepared.take();
+            let plan = match prepared {
+                Some(plan) if self.candidates_valid => plan,
+                _ if self.candidates_valid => self.plan(positions),
+                _ => Plan::Rescan,
             };
             let rescan = plan == Plan::Rescan;
             self.recent_rescans = (self.recent_rescans << 1) | u8::from(rescan);
@@ -362,6 +366,41 @@ impl NeighborSearch {
         self.updated = true;
         self.counts.updates += 1;
         Ok(())
+    }
+
+    /// Makes the next [`update`](Self::update) scan the grid and forgets which updates
+    /// scanned before, as a search just built with the same sets and skin would: from here
+    /// on, its updates choose what a new search's would for the same positions. A caller
+    /// whose state depends on when the grid is scanned (one that reorders before each scan)
+    /// calls it where it writes a checkpoint, so a run resumed with a new search steps as
+    /// the run that wrote it.
+    pub fn start_afresh(&mut self) {
+        self.candidates_valid = false;
+        self.recent_rescans = 0;
+        self.plain_updates_left = 0;
+        self.prepared = None;
+    }
+
+    /// Whether the next [`update`](Self::update) scans the grid (at `radius + skin`, or at
+    /// the bare radius without a skin or while the skin steps aside). With a skin it chooses
+    /// that update's plan from `positions` and keeps it, so the update does not choose again.
+    /// The next update must get the same `positions`, or, when this returned `true`, the same
+    /// sets in any order of their particles (a scan reads nothing of the last one): a caller
+    /// can put a set in the scan's cell order ([`cell_order_of`]) just before a scan.
+    pub fn next_update_scans(&mut self, positions: &[&[Vec3]]) -> Result<bool, SearchError> {
+        if positions.len() != self.sets.len() {
+            return Err(SearchError::SetCountMismatch {
+                expected: self.sets.len(),
+                found: positions.len(),
+            });
+        }
+        if self.skin == 0.0 || self.plain_updates_left > 0 || !self.candidates_valid {
+            self.prepared = None;
+            return Ok(true);
+        }
+        let plan = self.plan(positions);
+        self.prepared = Some(plan);
+        Ok(plan == Plan::Rescan)
     }
 
     /// Fills every transposed pair's list (or, with `candidates`, its candidate list) from the

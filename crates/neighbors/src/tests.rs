@@ -505,6 +505,50 @@ fn small_moves_reuse_the_skin_candidates_and_large_ones_rebuild() {
     assert_eq!(search.counts().updates, 8);
 }
 
+/// `next_update_scans` says what the update does, filter, refresh or scan, and the update
+/// does it; after a `true` the set may be permuted into cell order and the lists still equal
+/// the oracle's; `start_afresh` makes the next update scan.
+#[test]
+fn the_search_says_before_an_update_whether_it_scans() {
+    let radius = 0.1;
+    let (mut search, a, mut points) = skin_lattice(10, radius, 0.02);
+    let step = |search: &mut NeighborSearch, points: &mut Vec<Vec3>, scans: bool| {
+        let rebuilds = search.counts().rebuilds;
+        assert_eq!(search.next_update_scans(&[points]).unwrap(), scans);
+        if scans {
+            let order = cell_order_of(points, search.scan_radius()).unwrap();
+            order.apply_all(&mut [points]).unwrap();
+        }
+        search.update(&[points]).unwrap();
+        assert_eq!(search.counts().rebuilds, rebuilds + u64::from(scans));
+        let expected = brute_force(points, points, radius, true, None).unwrap();
+        assert_eq!(search.neighbors(a, a).unwrap(), &expected);
+    };
+    // Reversed, so the first scan's reorder moves every particle.
+    points.reverse();
+    step(&mut search, &mut points, true);
+    // 4 mm for everyone, 8 mm for the two largest, under the 20 mm skin: a filter.
+    for p in points.iter_mut() {
+        p.x += 0.004;
+    }
+    step(&mut search, &mut points, false);
+    // One particle 18.4 mm from its reference: over the skin with the next largest, but the
+    // only one past half of it: a refresh, not a scan.
+    points[17].y += 0.018;
+    step(&mut search, &mut points, false);
+    assert_eq!(search.counts().refreshes, 1);
+    // Everyone past half the skin: a scan.
+    for p in points.iter_mut() {
+        p.z += 0.011;
+    }
+    step(&mut search, &mut points, true);
+    // Asked afresh, the next update scans even without a move.
+    search.start_afresh();
+    step(&mut search, &mut points, true);
+    step(&mut search, &mut points, false);
+    assert!(search.next_update_scans(&[&points, &points]).is_err());
+}
+
 /// A refresh gives the lists of a search without a skin while a few particles fly far and
 /// fast across a still lattice, near a static wall set, through many updates; it leaves
 /// the grid unscanned until the fast ones are more than one in sixteen.

@@ -233,6 +233,9 @@ impl<'s, 'k> Runner<'s, 'k> {
             self.record.next_checkpoint += every;
         }
         let state = self.state()?;
+        // A run resumed from this checkpoint starts with a new neighbour search, which scans
+        // the grid at its first step: so does this run (see `restart_neighbor_search`).
+        self.sim.restart_neighbor_search();
         self.each_sink(|sink, _| sink.checkpoint(&state))
     }
 

@@ -180,6 +180,13 @@ impl Simulation {
         self.bodies().iter().map(|b| b.state().len()).sum()
     }
 
+    /// Makes the fluid's next step search its neighbours from scratch, as a simulation built
+    /// from a checkpoint does at its first step
+    /// ([`FluidSolver::restart_neighbor_search`]).
+    pub fn restart_neighbor_search(&mut self) {
+        self.coupled.fluid_mut().restart_neighbor_search();
+    }
+
     /// Copies the state that carries over between steps into `snapshot`, reusing its buffers.
     pub fn snapshot_into(&self, snapshot: &mut SimulationSnapshot) {
         self.coupled.snapshot_into(&mut snapshot.coupled);

@@ -93,8 +93,8 @@ pub(crate) fn phase_ms_per_step(times: &springsph_fluid::PhaseTimes) -> BTreeMap
         times.search_refreshes as f64 / steps,
     );
     // The search's milliseconds per step of each kind: a grid scan, a refresh of the fast
-    // particles, a filter of the skin's candidates (the reorders every `reorder_interval`
-    // steps count in the kind of their step).
+    // particles, a filter of the skin's candidates (a reorder counts in the kind of its
+    // step: with the skin, a grid scan).
     let ms_each = |time: std::time::Duration, count: u64| {
         (count > 0).then(|| time.as_secs_f64() * 1e3 / count as f64)
     };

@@ -376,9 +376,29 @@ impl FluidSolver {
         };
         let mut lap = Lap::start();
         let interval = u64::from(self.params.reorder_interval);
-        if interval > 0 && self.steps > 0 && self.steps % interval == 0 {
-            // From the positions alone: the search's own binning is as old as its last grid
-            // scan, which a skin makes depend on the run's history (a resumed run would differ).
+        // With the skin, reorder just before the search scans the grid: the candidate lists
+        // are rebuilt then anyway, and the scan reads a set already in its cell order (no
+        // sorting of its rows). A reorder between scans would cost a scan of its own.
+        let reorder = if interval == 0 {
+            false
+        } else if self.search.skin() > 0.0 {
+            let walls = self.boundary.positions();
+            match self.partners {
+                Some(_) => self.search.next_update_scans(&[
+                    &self.state.positions,
+                    walls,
+                    partner_positions,
+                ])?,
+                None => self
+                    .search
+                    .next_update_scans(&[&self.state.positions, walls])?,
+            }
+        } else {
+            self.steps > 0 && self.steps % interval == 0
+        };
+        if reorder {
+            // From the positions alone, not from the search's binning, which is as old as its
+            // last grid scan.
             let perm = springsph_neighbors::cell_order_of(
                 &self.state.positions,
                 self.search.scan_radius(),
@@ -415,6 +435,16 @@ impl FluidSolver {
         } else {
             self.step_wcsph(partners, lap)
         }
+    }
+
+    /// Makes the next step search its neighbours from scratch, as a solver's first step
+    /// does ([`NeighborSearch::start_afresh`](springsph_neighbors::NeighborSearch::start_afresh)):
+    /// with the Verlet skin the particles are reordered before each grid scan, so when the
+    /// scans happen shapes the storage order and the sums' rounding. Call it where a
+    /// checkpoint is written: a solver rebuilt from that checkpoint then steps bit for bit as
+    /// this one. It changes no result beyond rounding.
+    pub fn restart_neighbor_search(&mut self) {
+        self.search.start_afresh();
     }
 
     /// Copies what carries over from one step to the next into `snapshot`, reusing its
