@@ -293,6 +293,8 @@ impl NeighborSearch {
     /// Rebuilds the grid and every enabled neighbour list from the sets' positions, given in
     /// [`SetId`] order. Buffers are reused between calls.
     pub fn update(&mut self, positions: &[&[Vec3]]) -> Result<(), SearchError> {
+        // Taken first, so an update that fails below leaves no plan for another's positions.
+        let prepared = self.prepared.take();
         let n_sets = self.sets.len();
         if positions.len() != n_sets {
             return Err(SearchError::SetCountMismatch {
@@ -324,7 +326,6 @@ impl NeighborSearch {
         } else {
             // A non-finite position counts as an infinite move, so the scan, which checks
             // every position, reports it.
-            let prepared = self.prepared.take();
             let plan = match prepared {
                 Some(plan) if self.candidates_valid => plan,
                 _ if self.candidates_valid => self.plan(positions),

@@ -547,6 +547,17 @@ fn the_search_says_before_an_update_whether_it_scans() {
     step(&mut search, &mut points, true);
     step(&mut search, &mut points, false);
     assert!(search.next_update_scans(&[&points, &points]).is_err());
+    // A plan kept for an update that then fails is not used by the next one: after these
+    // moves, well past the skin, the lists must come from a scan.
+    assert!(!search.next_update_scans(&[&points]).unwrap());
+    assert!(search.update(&[&points, &points]).is_err());
+    for p in points.iter_mut() {
+        p.y += 0.05;
+    }
+    points[3].x += 0.07;
+    search.update(&[&points]).unwrap();
+    let expected = brute_force(&points, &points, radius, true, None).unwrap();
+    assert_eq!(search.neighbors(a, a).unwrap(), &expected);
 }
 
 /// A refresh gives the lists of a search without a skin while a few particles fly far and

@@ -376,23 +376,20 @@ impl FluidSolver {
         };
         let mut lap = Lap::start();
         let interval = u64::from(self.params.reorder_interval);
+        // The search's sets: fluid, walls and, with partners, the partners.
+        let set_count = if self.partners.is_some() { 3 } else { 2 };
         // With the skin, reorder just before the search scans the grid: the candidate lists
         // are rebuilt then anyway, and the scan reads a set already in its cell order (no
         // sorting of its rows). A reorder between scans would cost a scan of its own.
         let reorder = if interval == 0 {
             false
         } else if self.search.skin() > 0.0 {
-            let walls = self.boundary.positions();
-            match self.partners {
-                Some(_) => self.search.next_update_scans(&[
-                    &self.state.positions,
-                    walls,
-                    partner_positions,
-                ])?,
-                None => self
-                    .search
-                    .next_update_scans(&[&self.state.positions, walls])?,
-            }
+            let sets = [
+                &self.state.positions[..],
+                self.boundary.positions(),
+                partner_positions,
+            ];
+            self.search.next_update_scans(&sets[..set_count])?
         } else {
             self.steps > 0 && self.steps % interval == 0
         };
@@ -406,16 +403,12 @@ impl FluidSolver {
             self.state.permute(&perm)?;
         }
         let counts_before = self.search.counts();
-        match self.partners.as_ref().map(|p| p.set) {
-            Some(_) => self.search.update(&[
-                &self.state.positions,
-                self.boundary.positions(),
-                partner_positions,
-            ])?,
-            None => self
-                .search
-                .update(&[&self.state.positions, self.boundary.positions()])?,
-        }
+        let sets = [
+            &self.state.positions[..],
+            self.boundary.positions(),
+            partner_positions,
+        ];
+        self.search.update(&sets[..set_count])?;
         if let (Some(partner), Some(input)) = (self.partners.as_mut(), partners.as_ref()) {
             partner.set_masses(input, self.params.rest_density);
         }
