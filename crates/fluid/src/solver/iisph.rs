@@ -346,7 +346,7 @@ fn densities(
         .for_each(|(i, (density, velocity_volume))| {
             let x = positions[i];
             let mut rho = pairs.kernel_sum(i);
-            let wall = add_kernel_terms(
+            let wall = add_kernel_terms::<false>(
                 0.0,
                 &kernel,
                 x,

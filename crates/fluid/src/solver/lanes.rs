@@ -1,5 +1,10 @@
 //! Four-lane helpers: neighbour lists taken four at a time, gathered into `Vec4` lanes and
-//! summed back in list order, so every result is bit for bit that of the one-pair loop.
+//! summed in one of two orders. In list order ([`add_lanes`], `BY_LANES = false`) every
+//! result is bit for bit that of the one-pair loop, at the price of a chain of dependent
+//! adds per quad. By lanes ([`sum_lanes`], `BY_LANES = true`) each lane keeps its own
+//! running sum and the four are added once per row: the adds of one quad no longer wait for
+//! the previous quad's, and the result is the same sum in another (fixed) order, so it still
+//! depends on nothing but the row.
 
 use super::records::lanes4;
 use glam::{Vec3, Vec4};
@@ -63,10 +68,11 @@ impl LaneGradient for Spiky {
     }
 }
 
-/// `sum + Σ_j weights_j W(x − positions_j)` over `neighbors`, added in list order; four pairs
-/// at a time, bit-for-bit the one-pair loop.
+/// `sum + Σ_j weights_j W(x − positions_j)` over `neighbors`, four pairs at a time: added in
+/// list order, bit-for-bit the one-pair loop, or with `BY_LANES` by lanes (see the module
+/// documentation), then the row's last pairs one by one.
 #[inline(always)]
-pub(crate) fn add_kernel_terms(
+pub(crate) fn add_kernel_terms<const BY_LANES: bool>(
     mut sum: f32,
     kernel: &impl LaneValue,
     x: Vec3,
@@ -75,12 +81,14 @@ pub(crate) fn add_kernel_terms(
     weights: &[f32],
 ) -> f32 {
     let (whole, rest) = quads(neighbors);
+    let mut lanes = Vec4::ZERO;
     for j in whole {
         let [rx, ry, rz] = separations4(x, positions, j);
         let terms = gather4(j, |j| weights[j]) * kernel.values4(rx * rx + ry * ry + rz * rz);
-        for term in terms.to_array() {
-            sum += term;
-        }
+        add_terms::<BY_LANES>(&mut sum, &mut lanes, terms);
+    }
+    if BY_LANES {
+        sum += lanes.element_sum();
     }
     for &j in rest {
         let j = j as usize;
@@ -90,9 +98,10 @@ pub(crate) fn add_kernel_terms(
 }
 
 /// [`add_kernel_terms`] with each neighbour's position and weight read from one packed
-/// record `(x, y, z, weight)` (`records::pack_with_weights`): bit for bit the same sum.
+/// record `(x, y, z, weight)` (`records::pack_with_weights`): bit for bit the same sum in
+/// the same order.
 #[inline(always)]
-pub(crate) fn add_packed_kernel_terms(
+pub(crate) fn add_packed_kernel_terms<const BY_LANES: bool>(
     mut sum: f32,
     kernel: &impl LaneValue,
     x: Vec3,
@@ -101,20 +110,34 @@ pub(crate) fn add_packed_kernel_terms(
 ) -> f32 {
     let (whole, rest) = quads(neighbors);
     let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
+    let mut lanes = Vec4::ZERO;
     for j in whole {
         let [qx, qy, qz, weights] =
             lanes4([packed[j[0]], packed[j[1]], packed[j[2]], packed[j[3]]]);
         let (rx, ry, rz) = (px - qx, py - qy, pz - qz);
         let terms = weights * kernel.values4(rx * rx + ry * ry + rz * rz);
-        for term in terms.to_array() {
-            sum += term;
-        }
+        add_terms::<BY_LANES>(&mut sum, &mut lanes, terms);
+    }
+    if BY_LANES {
+        sum += lanes.element_sum();
     }
     for &j in rest {
         let record = packed[j as usize];
         sum += record.w * kernel.value1(x - record.truncate());
     }
     sum
+}
+
+/// Four pairs' scalar terms: into `lanes` with `BY_LANES`, else onto `sum`, lane 0 first.
+#[inline(always)]
+fn add_terms<const BY_LANES: bool>(sum: &mut f32, lanes: &mut Vec4, terms: Vec4) {
+    if BY_LANES {
+        *lanes += terms;
+    } else {
+        for term in terms.to_array() {
+            *sum += term;
+        }
+    }
 }
 
 /// A neighbour row as whole quads of indices, for the four-lane loops, and the rest.
@@ -143,6 +166,17 @@ pub(crate) fn separations4(x: Vec3, positions: &[Vec3], j: [usize; 4]) -> [Vec4;
     ]
 }
 
+/// The `Vec3` of three lane accumulators `[x, y, z]`, each reduced lane 0 first: how the
+/// by-lanes loops (see the module documentation) end a row.
+#[inline(always)]
+pub(crate) fn sum_lanes(lanes: [Vec4; 3]) -> Vec3 {
+    Vec3::new(
+        lanes[0].element_sum(),
+        lanes[1].element_sum(),
+        lanes[2].element_sum(),
+    )
+}
+
 /// Adds four pairs' terms, lane 0 first, to `sum`: the order a one-pair loop adds them in.
 #[inline(always)]
 pub(crate) fn add_lanes(sum: &mut Vec3, x: Vec4, y: Vec4, z: Vec4) {
@@ -159,6 +193,31 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
+        /// A sum by lanes is the list-order sum in another order: the two differ by no more
+        /// than the rounding of two recursive sums of the same positive terms, each within
+        /// `(n − 1) u Σ|t|` of the exact one (Higham, *Accuracy and Stability of Numerical
+        /// Algorithms*, §4.2), `u = 2⁻²⁴`, plus the extra add of the four lane totals.
+        #[test]
+        fn a_sum_by_lanes_is_the_list_order_sum_to_rounding(
+            points in prop::collection::vec((prop::array::uniform3(-0.1f32..0.1), 0.5f32..2.0), 1..60),
+            start in 0.0f32..3.0,
+        ) {
+            let positions: Vec<Vec3> = points.iter().map(|(x, _)| Vec3::from_array(*x)).collect();
+            let weights: Vec<f32> = points.iter().map(|&(_, w)| w).collect();
+            let kernel = Poly6::new(0.1).unwrap();
+            let row: Vec<u32> = (0..positions.len() as u32).collect();
+            let x = positions[0];
+            let in_order = add_kernel_terms::<false>(start, &kernel, x, &row, &positions, &weights);
+            let by_lanes = add_kernel_terms::<true>(start, &kernel, x, &row, &positions, &weights);
+            let n = row.len() as f32 + 4.0;
+            let bound = 2.0 * n * f32::EPSILON * 0.5 * in_order.max(by_lanes);
+            prop_assert!((in_order - by_lanes).abs() <= bound, "{in_order} vs {by_lanes}");
+            // A term lost or counted twice would be off by a whole kernel value, far beyond the
+            // bound: the first, at distance 0, is the largest a term can be.
+            let one_term = weights[0] * kernel.value1(x - positions[0]);
+            prop_assert!(bound < 0.5 * one_term);
+        }
+
         /// Reading positions and weights from packed records changes no bit of a kernel sum,
         /// for every remainder length of the row.
         #[test]
@@ -174,8 +233,13 @@ mod tests {
             for row in &rows {
                 let row: Vec<u32> = row.iter().map(|&j| (j % positions.len()) as u32).collect();
                 let x = positions[row.len() % positions.len()];
-                let from_arrays = add_kernel_terms(1.5, &kernel, x, &row, &positions, &weights);
-                let from_records = add_packed_kernel_terms(1.5, &kernel, x, &row, &packed);
+                let from_arrays =
+                    add_kernel_terms::<false>(1.5, &kernel, x, &row, &positions, &weights);
+                let from_records = add_packed_kernel_terms::<false>(1.5, &kernel, x, &row, &packed);
+                prop_assert_eq!(from_arrays.to_bits(), from_records.to_bits());
+                let from_arrays =
+                    add_kernel_terms::<true>(1.5, &kernel, x, &row, &positions, &weights);
+                let from_records = add_packed_kernel_terms::<true>(1.5, &kernel, x, &row, &packed);
                 prop_assert_eq!(from_arrays.to_bits(), from_records.to_bits());
             }
         }

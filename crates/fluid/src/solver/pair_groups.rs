@@ -36,7 +36,7 @@ impl PairGroups {
     /// Rebuilds the groups of `list` with `m_j ∇W_ij` from the packed `(x, m)` records,
     /// reusing the buffers: each lane's gradient is bit for bit `kernel.gradient(x_i − x_j)
     /// * m_j`. Each row's kernel sum `m_i W(0) + Σ_j m_j W_ij` is added one pair at a time in
-    /// the row's order, bit for bit `lanes::add_packed_kernel_terms` from `m_i W(0)`; with
+    /// the row's order, bit for bit `lanes::add_packed_kernel_terms::<false>` from `m_i W(0)`; with
     /// `viscosity`, each pair's `∇²W_visc` is kept too.
     pub(crate) fn rebuild(
         &mut self,
@@ -265,7 +265,7 @@ mod tests {
                 }
             }
             // The kernel sum is the one-pair-at-a-time sum from the self term, bit for bit.
-            let expected = add_packed_kernel_terms(
+            let expected = add_packed_kernel_terms::<false>(
                 masses[i] * kernel.value(Vec3::ZERO),
                 &kernel,
                 points[i],

@@ -12,6 +12,10 @@ use rayon::prelude::*;
 pub(crate) struct PairTerms {
     /// `(x, p/ρ²)` (or `(x, p)` for Müller's pressure force) and `(v, m/ρ)`, packed.
     pub(crate) records: Vec<ForceRecord>,
+    /// The mass (kg) every particle has, if they all have the same (the usual case): the
+    /// symmetric pressure force then splats it instead of gathering four masses per quad,
+    /// the same values either way.
+    pub(crate) common_mass: Option<f32>,
 }
 
 impl PairTerms {
@@ -30,6 +34,12 @@ impl PairTerms {
                     velocity_and_volume: state.velocities[i].extend(state.masses[i] * inv_rho),
                 };
             });
+        self.common_mass = state.masses.first().copied().filter(|&m| {
+            state
+                .masses
+                .par_iter()
+                .all(|&other| other.to_bits() == m.to_bits())
+        });
     }
 }
 

@@ -4,7 +4,7 @@
 use super::core::{integrate, partner_view, FluidSolver, StepReport};
 use super::eos::pressure;
 use super::lanes::{
-    add_kernel_terms, add_lanes, add_packed_kernel_terms, gather4, quads, separations4,
+    add_kernel_terms, add_packed_kernel_terms, gather4, quads, separations4, sum_lanes,
     LaneGradient, LaneValue,
 };
 use super::pairs::{wall_contact_factor4, wall_contact_term, PressurePair};
@@ -142,8 +142,8 @@ fn density_and_pressure<D: LaneValue + Sync>(
         .for_each(|(i, (density, p))| {
             let x = positions[i];
             let mut rho = masses[i] * w0;
-            rho = add_packed_kernel_terms(rho, kernel, x, fluid_lists.neighbors(i), packed);
-            let wall = add_kernel_terms(
+            rho = add_packed_kernel_terms::<true>(rho, kernel, x, fluid_lists.neighbors(i), packed);
+            let wall = add_kernel_terms::<true>(
                 0.0,
                 kernel,
                 x,
@@ -222,11 +222,13 @@ fn accelerations<G: LaneGradient>(
             let half_inv_rho = 0.5 * inv_rho;
             // Symmetric: m_j (p_i/ρ_i² + p_j/ρ_j²); Müller: (m_j/ρ_j)(p_i + p_j)/(2ρ_i).
             // Four pairs at a time (the kernels' four-lane forms), each neighbour's data from
-            // its packed record, summed lane by lane in list order: bit-for-bit the one-pair
-            // loop below, in less time.
+            // its packed record, summed by lanes (`lanes`' module documentation); the row's
+            // last pairs one at a time.
             let (fluid_quads, rest) = quads(fluid_lists.neighbors(i));
             let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
             let (vx, vy, vz) = (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
+            let mut pressure_lanes = [Vec4::ZERO; 3];
+            let mut viscous_lanes = [Vec4::ZERO; 3];
             for j in fluid_quads {
                 let record = |k: usize| &records[j[k]];
                 let [qx, qy, qz, q] = lanes4([0, 1, 2, 3].map(|k| record(k).position_and_pressure));
@@ -237,20 +239,25 @@ fn accelerations<G: LaneGradient>(
                 let factor = if muller {
                     volumes * (Vec4::splat(p) + q) * Vec4::splat(half_inv_rho)
                 } else {
-                    gather4(j, |j| masses[j]) * (Vec4::splat(p_over_i) + q)
+                    let masses = match terms.common_mass {
+                        Some(m) => Vec4::splat(m),
+                        None => gather4(j, |j| masses[j]),
+                    };
+                    masses * (Vec4::splat(p_over_i) + q)
                 };
                 let g = gradient.factors4(r2) * factor;
-                add_lanes(&mut pressure_sum, rx * g, ry * g, rz * g);
+                pressure_lanes[0] += rx * g;
+                pressure_lanes[1] += ry * g;
+                pressure_lanes[2] += rz * g;
                 if mu > 0.0 {
                     let w = volumes * viscosity.laplacian_r2_x4(r2);
-                    add_lanes(
-                        &mut viscous_sum,
-                        (ux - vx) * w,
-                        (uy - vy) * w,
-                        (uz - vz) * w,
-                    );
+                    viscous_lanes[0] += (ux - vx) * w;
+                    viscous_lanes[1] += (uy - vy) * w;
+                    viscous_lanes[2] += (uz - vz) * w;
                 }
             }
+            pressure_sum += sum_lanes(pressure_lanes);
+            viscous_sum += sum_lanes(viscous_lanes);
             for &j in rest {
                 let j = j as usize;
                 let (position_and_q, velocity_and_volume) = (
@@ -311,7 +318,7 @@ fn accelerations<G: LaneGradient>(
 /// The walls' part of a fluid particle's acceleration, before the division by its density
 /// where that applies: the pressure sum, the friction sum and the contact term over its wall
 /// neighbours `neighbors` (mass ψ_b = ρ0_i V_b, the walls' own density and pressure), four
-/// pairs at a time and lane by lane the one-pair loop.
+/// pairs at a time summed by lanes, then the last pairs one at a time.
 fn wall_terms<G: LaneGradient>(
     walls: &Walls<'_>,
     (gradient, viscosity): (&G, &Viscosity),
@@ -323,17 +330,18 @@ fn wall_terms<G: LaneGradient>(
     let (wall_positions, wall_volumes) = (walls.boundary.positions(), walls.boundary.volumes());
     let (wall_densities, wall_pressures) = (walls.densities, walls.pressures);
     let wall_friction_factors = walls.boundary.friction_factors();
-    let mut wall_pressure = Vec3::ZERO;
-    let mut wall_friction = Vec3::ZERO;
-    let mut wall_contact = Vec3::ZERO;
-    // Four wall pairs at a time, lane by lane the one-pair loop below.
+    let mut pressure_lanes = [Vec4::ZERO; 3];
+    let mut friction_lanes = [Vec4::ZERO; 3];
+    let mut contact_lanes = [Vec4::ZERO; 3];
     let (wall_quads, rest) = quads(neighbors);
     for b in wall_quads {
         let [rx, ry, rz] = separations4(x, wall_positions, b);
         let r2 = rx * rx + ry * ry + rz * rz;
         let volumes = gather4(b, |b| wall_volumes[b]);
         let contact = wall_contact_factor4(r2, d, volumes);
-        add_lanes(&mut wall_contact, rx * contact, ry * contact, rz * contact);
+        contact_lanes[0] += rx * contact;
+        contact_lanes[1] += ry * contact;
+        contact_lanes[2] += rz * contact;
         let psi = Vec4::splat(rest_density) * volumes;
         let factor = pairing.factor4(
             psi,
@@ -341,18 +349,20 @@ fn wall_terms<G: LaneGradient>(
             gather4(b, |b| wall_pressures[b]),
         );
         let [gx, gy, gz] = gradient.gradients4(rx, ry, rz);
-        add_lanes(&mut wall_pressure, gx * factor, gy * factor, gz * factor);
+        pressure_lanes[0] += gx * factor;
+        pressure_lanes[1] += gy * factor;
+        pressure_lanes[2] += gz * factor;
         if mu_wall > 0.0 {
             let w =
                 gather4(b, |b| wall_friction_factors[b]) * volumes * viscosity.laplacian_r2_x4(r2);
-            let (wx, wy, wz) = (
-                Vec4::splat(v.x) * w,
-                Vec4::splat(v.y) * w,
-                Vec4::splat(v.z) * w,
-            );
-            add_lanes(&mut wall_friction, -wx, -wy, -wz);
+            friction_lanes[0] -= Vec4::splat(v.x) * w;
+            friction_lanes[1] -= Vec4::splat(v.y) * w;
+            friction_lanes[2] -= Vec4::splat(v.z) * w;
         }
     }
+    let mut wall_pressure = sum_lanes(pressure_lanes);
+    let mut wall_friction = sum_lanes(friction_lanes);
+    let mut wall_contact = sum_lanes(contact_lanes);
     for &b in rest {
         let b = b as usize;
         let r = x - wall_positions[b];
