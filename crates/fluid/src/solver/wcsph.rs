@@ -168,7 +168,12 @@ fn density_and_pressure<D: LaneValue + Sync>(
 /// the wall pressure (and friction, if `boundary_viscosity > 0`), and gravity, divided by the
 /// density: accelerations. A wall particle acts as mass `ψ_b = ρ0_i V_b` with its own density
 /// and pressure in the same symmetric form as a fluid neighbour.
-#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+///
+/// Compiled for AVX-512 too: the same four-lane code, but with 32 vector registers its six
+/// running sums, the particle's splats and the kernel constants stay in registers instead of
+/// spilling to the stack; each operation rounds as in the AVX2 clone, so the bits are the same
+/// (box-drop's metrics.csv is).
+#[multiversion::multiversion(targets("x86_64+avx+avx2+avx512f+avx512vl", "x86_64+avx+avx2"))]
 #[allow(clippy::too_many_arguments)]
 fn accelerations<G: LaneGradient>(
     params: &FluidParams,
@@ -319,6 +324,7 @@ fn accelerations<G: LaneGradient>(
 /// where that applies: the pressure sum, the friction sum and the contact term over its wall
 /// neighbours `neighbors` (mass ψ_b = ρ0_i V_b, the walls' own density and pressure), four
 /// pairs at a time summed by lanes, then the last pairs one at a time.
+#[inline(always)]
 fn wall_terms<G: LaneGradient>(
     walls: &Walls<'_>,
     (gradient, viscosity): (&G, &Viscosity),
