@@ -32,60 +32,66 @@ impl NeighborSearch {
     /// less than the budget (the skin less a rounding margin); else refresh when few particles
     /// moved half the budget or more, and each moving set with such particles searches no
     /// other moving set directly; else rescan. Fills `fast` and `fast_slot` for a refresh.
+    /// One pass over each set finds both its two largest moves and its fast particles.
     pub(super) fn plan(&mut self, positions: &[&[Vec3]]) -> Plan {
-        let budget = self.skin - 1e-4 * (self.radius + self.skin);
-        let mut top = Top2::default();
-        for (p, reference) in positions.iter().zip(&self.reference) {
-            if p.len() != reference.len() {
-                return Plan::Rescan;
-            }
-            let set_top = p
-                .par_iter()
-                .zip(reference.par_iter())
-                .fold(Top2::default, |top, (&a, &b)| top.with(distance2(a, b)))
-                .reduce(Top2::default, Top2::merge);
-            top = top.merge(set_top);
+        if positions
+            .iter()
+            .zip(&self.reference)
+            .any(|(p, reference)| p.len() != reference.len())
+        {
+            return Plan::Rescan;
         }
+        let budget = self.skin - 1e-4 * (self.radius + self.skin);
+        let half = 0.5 * budget;
+        let mut top = Top2::default();
+        let fast: Vec<Vec<u32>> = positions
+            .iter()
+            .zip(&self.reference)
+            .map(|(p, reference)| {
+                let (set_top, fast) = moves(p, reference, half);
+                top = top.merge(set_top);
+                fast
+            })
+            .collect();
         if top.first.sqrt() + top.second.sqrt() < budget {
             return Plan::Filter;
         }
-        let half = 0.5 * budget;
         let total: usize = positions.iter().map(|p| p.len()).sum();
-        let mut fast_total = 0;
-        for (s, (p, reference)) in positions.iter().zip(&self.reference).enumerate() {
-            // A NaN move is not slow: the particle is fast (and its position checked below).
-            let fast: Vec<u32> = (0..p.len() as u32)
-                .into_par_iter()
-                .filter(|&i| {
-                    let moved = distance2(p[i as usize], reference[i as usize]).sqrt();
-                    moved.is_nan() || moved >= half
-                })
-                .collect();
-            fast_total += fast.len();
-            if fast_total * FAST_FRACTION > total
-                || fast.iter().any(|&i| !p[i as usize].is_finite())
-            {
-                // The scan checks every position and reports a non-finite one.
-                return Plan::Rescan;
-            }
-            self.fast[s] = fast;
+        let fast_total: usize = fast.iter().map(Vec::len).sum();
+        let non_finite = || {
+            fast.iter()
+                .zip(positions)
+                .any(|(fast, p)| fast.iter().any(|&i| !p[i as usize].is_finite()))
+        };
+        if fast_total * FAST_FRACTION > total || non_finite() {
+            // The scan checks every position and reports a non-finite one.
+            return Plan::Rescan;
         }
         let n_sets = self.sets.len();
         for q in 0..n_sets {
-            for t in 0..n_sets {
+            for (t, fast_in_t) in fast.iter().enumerate() {
                 let direct = self.searches[q * n_sets + t] && !self.transposed(q, t);
-                if direct && q != t && !self.fast[t].is_empty() {
+                if direct && q != t && !fast_in_t.is_empty() {
                     return Plan::Rescan;
                 }
             }
         }
-        for (s, p) in positions.iter().enumerate() {
+        // `fast_slot[s]` marks exactly the particles of `fast[s]`: unmark the last refresh's,
+        // mark this one's (a set whose size changed is marked afresh).
+        for (s, (p, fast)) in positions.iter().zip(fast).enumerate() {
             let slot = &mut self.fast_slot[s];
-            slot.clear();
-            slot.resize(p.len(), SLOW);
-            for (k, &i) in self.fast[s].iter().enumerate() {
+            if slot.len() == p.len() {
+                for &i in &self.fast[s] {
+                    slot[i as usize] = SLOW;
+                }
+            } else {
+                slot.clear();
+                slot.resize(p.len(), SLOW);
+            }
+            for (k, &i) in fast.iter().enumerate() {
                 slot[i as usize] = k as u32;
             }
+            self.fast[s] = fast;
         }
         Plan::Refresh
     }
@@ -293,6 +299,37 @@ impl NeighborSearch {
             });
         self.assemble_list(q, t, n_chunks, query.len());
     }
+}
+
+/// Particles per task of [`moves`].
+const MOVES_CHUNK: usize = 4096;
+
+/// The two largest squared moves from `reference` to `positions`, and the particles (ascending)
+/// that moved `half` or more, or by a NaN (a non-finite position: not slow).
+fn moves(positions: &[Vec3], reference: &[Vec3], half: f32) -> (Top2, Vec<u32>) {
+    let parts: Vec<(Top2, Vec<u32>)> = positions
+        .par_chunks(MOVES_CHUNK)
+        .zip(reference.par_chunks(MOVES_CHUNK))
+        .enumerate()
+        .map(|(c, (positions, reference))| {
+            let mut top = Top2::default();
+            let mut fast = Vec::new();
+            for (k, (&a, &b)) in positions.iter().zip(reference).enumerate() {
+                let moved2 = distance2(a, b);
+                top = top.with(moved2);
+                let moved = moved2.sqrt();
+                if moved.is_nan() || moved >= half {
+                    fast.push((c * MOVES_CHUNK + k) as u32);
+                }
+            }
+            (top, fast)
+        })
+        .collect();
+    let top = parts
+        .iter()
+        .fold(Top2::default(), |top, part| top.merge(part.0));
+    let fast = parts.into_iter().flat_map(|part| part.1).collect();
+    (top, fast)
 }
 
 /// The ascending union of the ascending `a` and `b`, appended to `out` (each value once).
