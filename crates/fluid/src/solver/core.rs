@@ -2,7 +2,7 @@
 
 use super::kernel_set::Kernels;
 use super::lanes::LaneGradient;
-use super::scratch::{IisphScratch, PairTerms};
+use super::scratch::{IisphScratch, PairTerms, WallRecords};
 use super::walls::{wall_density_and_pressure, Walls};
 use crate::boundary::Boundary;
 use crate::error::FluidError;
@@ -64,6 +64,8 @@ pub struct FluidSolver {
     /// Per fluid particle, this step: `(x, m)` packed for the density sums
     /// (`records::pack_with_weights`).
     pub(super) density_records: Vec<Vec4>,
+    /// The walls packed for the WCSPH passes.
+    pub(super) wall_records: WallRecords,
     pub(super) velocity_damping: f32,
     pub(super) partners: Option<PartnerSet>,
     pub(super) time: f64,

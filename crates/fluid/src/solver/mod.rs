@@ -31,7 +31,7 @@ pub(crate) use iisph::ChebyshevWeights;
 
 use self::core::max_length;
 use self::kernel_set::{Kernels, ScaledCubic};
-use self::scratch::{IisphScratch, PairTerms};
+use self::scratch::{IisphScratch, PairTerms, WallRecords};
 use crate::boundary::Boundary;
 use crate::error::{deterministic_sum, FluidError};
 use crate::params::FluidParams;
@@ -134,6 +134,7 @@ impl FluidSolver {
         search.enable_search(wall_set, &[fluid_set])?;
         search.set_skin(params.search_skin * h)?;
         let n_walls = boundary.len();
+        let wall_records = WallRecords::new(&boundary);
         Ok(Self {
             params,
             kernels,
@@ -147,6 +148,7 @@ impl FluidSolver {
             wall_pressures: vec![0.0; n_walls],
             pair_terms: PairTerms::default(),
             density_records: Vec::new(),
+            wall_records,
             velocity_damping: 0.0,
             partners: None,
             time: 0.0,

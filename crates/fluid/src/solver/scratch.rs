@@ -1,7 +1,8 @@
 //! Per-step buffers of the solvers, kept and reused between steps.
 
 use super::pair_groups::PairGroups;
-use super::records::ForceRecord;
+use super::records::{pack_with_weights, ForceRecord};
+use crate::boundary::Boundary;
 use crate::state::FluidState;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
@@ -40,6 +41,41 @@ impl PairTerms {
                 .par_iter()
                 .all(|&other| other.to_bits() == m.to_bits())
         });
+    }
+}
+
+/// The walls packed for the WCSPH passes, which load four wall neighbours' records and
+/// transpose them into lanes, as they do the fluid's, instead of gathering each value on its
+/// own: the same values, so the same sums.
+#[derive(Debug, Default)]
+pub(crate) struct WallRecords {
+    /// `(x, V)` of each wall particle (m, m³), in the solver's wall order; the walls are
+    /// static, so it is packed once.
+    pub(crate) geometry: Vec<Vec4>,
+    /// `(ρ, p, friction factor, 0)` of each wall particle this step (kg/m³, Pa, 1).
+    pub(crate) state: Vec<Vec4>,
+}
+
+impl WallRecords {
+    /// The geometry records of `boundary`; the state ones come with each [`update`](Self::update).
+    pub(crate) fn new(boundary: &Boundary) -> Self {
+        let mut geometry = Vec::new();
+        pack_with_weights(boundary.positions(), boundary.volumes(), &mut geometry);
+        Self {
+            geometry,
+            state: Vec::new(),
+        }
+    }
+
+    /// This step's state records from the walls' `densities` and `pressures`.
+    pub(crate) fn update(&mut self, boundary: &Boundary, densities: &[f32], pressures: &[f32]) {
+        let friction = boundary.friction_factors();
+        self.state.resize(densities.len(), Vec4::ZERO);
+        self.state
+            .par_iter_mut()
+            .zip(densities.par_iter().zip(pressures))
+            .zip(friction.par_iter())
+            .for_each(|((record, (&rho, &p)), &f)| *record = Vec4::new(rho, p, f, 0.0));
     }
 }
 

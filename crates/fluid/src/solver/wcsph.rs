@@ -3,15 +3,10 @@
 
 use super::core::{integrate, partner_view, FluidSolver, StepReport};
 use super::eos::pressure;
-use super::lanes::{
-    add_kernel_terms, add_packed_kernel_terms, gather4, quads, separations4, sum_lanes,
-    LaneGradient, LaneValue,
-};
+use super::lanes::{add_packed_kernel_terms, gather4, quads, sum_lanes, LaneGradient, LaneValue};
 use super::pairs::{wall_contact_factor4, wall_contact_term, PressurePair};
 use super::records::{lanes4, pack_with_weights};
-use super::scratch::PairTerms;
-use super::walls::Walls;
-use crate::boundary::Boundary;
+use super::scratch::{PairTerms, WallRecords};
 use crate::error::FluidError;
 use crate::params::{FluidParams, PressureForce, WcsphKernels};
 use crate::partner::{FluidPairs, PartnerParticles, PartnerView};
@@ -57,7 +52,7 @@ impl FluidSolver {
             &self.params,
             &density,
             &mut self.state,
-            &self.boundary,
+            &self.wall_records.geometry,
             fluid_lists,
             wall_lists,
             partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
@@ -70,6 +65,8 @@ impl FluidSolver {
         lap.lap(&mut self.phase_times.density);
         // Partner and wall pressures extrapolate this step's fluid pressures.
         self.boundary_pressures(partners.as_ref())?;
+        self.wall_records
+            .update(&self.boundary, &self.wall_densities, &self.wall_pressures);
         let fluid_lists = self.search.neighbors(self.fluid_set, self.fluid_set)?;
         let wall_lists = self.search.neighbors(self.fluid_set, self.wall_set)?;
         lap.lap(&mut self.phase_times.boundary);
@@ -77,11 +74,7 @@ impl FluidSolver {
             &self.params,
             (&gradient, &self.kernels.viscosity),
             &mut self.state,
-            Walls {
-                boundary: &self.boundary,
-                densities: &self.wall_densities,
-                pressures: &self.wall_pressures,
-            },
+            &self.wall_records,
             fluid_lists,
             wall_lists,
             partner_view(&self.search, self.fluid_set, &self.partners, &partners)?,
@@ -116,7 +109,7 @@ fn density_and_pressure<D: LaneValue + Sync>(
     params: &FluidParams,
     kernel: &D,
     state: &mut FluidState,
-    boundary: &Boundary,
+    wall_records: &[Vec4],
     fluid_lists: &NeighborList,
     wall_lists: &NeighborList,
     partners: Option<PartnerView<'_>>,
@@ -131,7 +124,6 @@ fn density_and_pressure<D: LaneValue + Sync>(
         ..
     } = state;
     let (positions, masses, rest_densities) = (&*positions, &*masses, &*rest_densities);
-    let (wall_positions, wall_volumes) = (boundary.positions(), boundary.volumes());
     let w0 = kernel.value1(Vec3::ZERO);
     pack_with_weights(positions, masses, packed);
     let packed = &*packed;
@@ -143,13 +135,12 @@ fn density_and_pressure<D: LaneValue + Sync>(
             let x = positions[i];
             let mut rho = masses[i] * w0;
             rho = add_packed_kernel_terms::<true>(rho, kernel, x, fluid_lists.neighbors(i), packed);
-            let wall = add_kernel_terms::<true>(
+            let wall = add_packed_kernel_terms::<true>(
                 0.0,
                 kernel,
                 x,
                 wall_lists.neighbors(i),
-                wall_positions,
-                wall_volumes,
+                wall_records,
             );
             rho += rest_densities[i] * wall;
             if let Some(partner) = &partners {
@@ -179,7 +170,7 @@ fn accelerations<G: LaneGradient>(
     params: &FluidParams,
     (gradient, viscosity): (&G, &Viscosity),
     state: &mut FluidState,
-    walls: Walls<'_>,
+    walls: &WallRecords,
     fluid_lists: &NeighborList,
     wall_lists: &NeighborList,
     partners: Option<PartnerView<'_>>,
@@ -306,7 +297,7 @@ fn accelerations<G: LaneGradient>(
                 }
             }
             let (wall_pressure, wall_friction, wall_contact) = wall_terms(
-                &walls,
+                walls,
                 (gradient, viscosity),
                 (mu_wall, d),
                 (x, v, rest_densities[i]),
@@ -326,41 +317,36 @@ fn accelerations<G: LaneGradient>(
 /// pairs at a time summed by lanes, then the last pairs one at a time.
 #[inline(always)]
 fn wall_terms<G: LaneGradient>(
-    walls: &Walls<'_>,
+    walls: &WallRecords,
     (gradient, viscosity): (&G, &Viscosity),
     (mu_wall, d): (f32, f32),
     (x, v, rest_density): (Vec3, Vec3, f32),
     pairing: &PressurePair,
     neighbors: &[u32],
 ) -> (Vec3, Vec3, Vec3) {
-    let (wall_positions, wall_volumes) = (walls.boundary.positions(), walls.boundary.volumes());
-    let (wall_densities, wall_pressures) = (walls.densities, walls.pressures);
-    let wall_friction_factors = walls.boundary.friction_factors();
+    let (geometry, state) = (&walls.geometry, &walls.state);
     let mut pressure_lanes = [Vec4::ZERO; 3];
     let mut friction_lanes = [Vec4::ZERO; 3];
     let mut contact_lanes = [Vec4::ZERO; 3];
+    let (px, py, pz) = (Vec4::splat(x.x), Vec4::splat(x.y), Vec4::splat(x.z));
     let (wall_quads, rest) = quads(neighbors);
     for b in wall_quads {
-        let [rx, ry, rz] = separations4(x, wall_positions, b);
+        let [qx, qy, qz, volumes] = lanes4(b.map(|b| geometry[b]));
+        let [densities, pressures, friction, _] = lanes4(b.map(|b| state[b]));
+        let (rx, ry, rz) = (px - qx, py - qy, pz - qz);
         let r2 = rx * rx + ry * ry + rz * rz;
-        let volumes = gather4(b, |b| wall_volumes[b]);
         let contact = wall_contact_factor4(r2, d, volumes);
         contact_lanes[0] += rx * contact;
         contact_lanes[1] += ry * contact;
         contact_lanes[2] += rz * contact;
         let psi = Vec4::splat(rest_density) * volumes;
-        let factor = pairing.factor4(
-            psi,
-            gather4(b, |b| wall_densities[b]),
-            gather4(b, |b| wall_pressures[b]),
-        );
+        let factor = pairing.factor4(psi, densities, pressures);
         let [gx, gy, gz] = gradient.gradients4(rx, ry, rz);
         pressure_lanes[0] += gx * factor;
         pressure_lanes[1] += gy * factor;
         pressure_lanes[2] += gz * factor;
         if mu_wall > 0.0 {
-            let w =
-                gather4(b, |b| wall_friction_factors[b]) * volumes * viscosity.laplacian_r2_x4(r2);
+            let w = friction * volumes * viscosity.laplacian_r2_x4(r2);
             friction_lanes[0] -= Vec4::splat(v.x) * w;
             friction_lanes[1] -= Vec4::splat(v.y) * w;
             friction_lanes[2] -= Vec4::splat(v.z) * w;
@@ -371,14 +357,15 @@ fn wall_terms<G: LaneGradient>(
     let mut wall_contact = sum_lanes(contact_lanes);
     for &b in rest {
         let b = b as usize;
-        let r = x - wall_positions[b];
-        wall_contact += wall_contact_term(r, d, wall_volumes[b]);
-        let psi = rest_density * wall_volumes[b];
+        let (position_and_volume, rho_p_friction) = (geometry[b], state[b]);
+        let volume = position_and_volume.w;
+        let r = x - position_and_volume.truncate();
+        wall_contact += wall_contact_term(r, d, volume);
+        let psi = rest_density * volume;
         wall_pressure +=
-            gradient.gradient1(r) * pairing.factor(psi, wall_densities[b], wall_pressures[b]);
+            gradient.gradient1(r) * pairing.factor(psi, rho_p_friction.x, rho_p_friction.y);
         if mu_wall > 0.0 {
-            wall_friction -=
-                v * (wall_friction_factors[b] * wall_volumes[b] * viscosity.laplacian(r));
+            wall_friction -= v * (rho_p_friction.z * volume * viscosity.laplacian(r));
         }
     }
     (wall_pressure, wall_friction, wall_contact)
