@@ -211,6 +211,17 @@ impl GridGeometry {
             && self.radius2 == other.radius2
     }
 
+    /// Whether `p` lies inside the grid's cells (its bounding box, snapped out to whole
+    /// cells), where [`query_point`](Self::query_point) may be asked about it.
+    pub(crate) fn covers(&self, p: Vec3) -> bool {
+        let u = [
+            (f64::from(p.x) - self.origin[0]) * self.inv_cell,
+            (f64::from(p.y) - self.origin[1]) * self.inv_cell,
+            (f64::from(p.z) - self.origin[2]) * self.inv_cell,
+        ];
+        (0..3).all(|k| u[k] >= 0.0 && u[k] < self.dims[k] as f64)
+    }
+
     /// Integer cell coordinates of a point.
     #[inline(always)]
     pub(crate) fn cell_of(&self, p: Vec3) -> [i64; 3] {
@@ -280,6 +291,9 @@ const ROWS: usize = ((2 * CELLS_PER_RADIUS + 1) * (2 * CELLS_PER_RADIUS + 1)) as
 pub(crate) struct QueryScratch {
     /// The coarse cell whose ranges are memoised (hashed mode only).
     cell: Option<[i64; 3]>,
+    /// The table they are ranges of, by address: a memo shared between tables refills
+    /// when the table changes instead of handing one table's ranges to another.
+    table: usize,
     ranges: [(u32, u32); 27],
     len: usize,
 }
@@ -592,9 +606,11 @@ impl BucketTable {
             }
             Mode::Hashed { .. } => {
                 let c = coarse(query.cell);
-                if scratch.cell != Some(c) {
+                let table = std::ptr::from_ref(self) as usize;
+                if scratch.cell != Some(c) || scratch.table != table {
                     self.fill_hashed_ranges(c, scratch);
                     scratch.cell = Some(c);
+                    scratch.table = table;
                 }
                 let ranges = scratch.ranges[..scratch.len]
                     .iter()

@@ -622,7 +622,7 @@ impl NeighborSearch {
     /// The permutation that puts `set` into the grid's cell order as of the last update
     /// (x fastest, then y, then z; hashed buckets for sparse clouds). Apply it to every SoA array
     /// of the set, then call [`update`](Self::update) again. With a skin, this is the binning of
-    /// the last grid scan or refresh, which depends on when they happened; [`cell_order_of`] depends
+    /// the last grid scan, which depends on when it happened; [`cell_order_of`] depends
     /// on the positions alone.
     pub fn cell_order(&self, set: SetId) -> Result<Permutation, SearchError> {
         self.check_set(set)?;

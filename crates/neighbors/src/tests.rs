@@ -571,7 +571,7 @@ fn a_few_fast_particles_refresh_the_lists_without_a_rescan() {
     search.enable_search(a, &[a, w]).unwrap();
     search.enable_search(w, &[a]).unwrap();
     let wall: Vec<Vec3> = (0..100)
-        .map(|k| Vec3::new((k % 10) as f32, -1.0, (k / 10) as f32) * 0.05)
+        .map(|k| Vec3::new((k % 10) as f32, -5.0, (k / 10) as f32) * 0.05)
         .collect();
     let check = |search: &NeighborSearch, points: &[Vec3]| {
         let fluid = brute_force(points, points, radius, true, None).unwrap();
@@ -584,7 +584,7 @@ fn a_few_fast_particles_refresh_the_lists_without_a_rescan() {
     search.update(&[&points, &wall]).unwrap();
     check(&search, &points);
     // Fifty particles (one in twenty) cross the lattice 7 mm a step, down to the wall and
-    // through each other's neighbourhoods.
+    // through each other's neighbourhoods, inside the box the first scan's grid covers.
     for step in 0..30 {
         for k in 0..50 {
             let i = k * 20 + 3;
@@ -607,6 +607,63 @@ fn a_few_fast_particles_refresh_the_lists_without_a_rescan() {
     search.update(&[&points, &wall]).unwrap();
     check(&search, &points);
     assert_eq!(search.counts().rebuilds, 2);
+}
+
+/// In a sparse cloud, whose tables hash their cells, a refresh searches its fast particles in
+/// the fluid's table and the walls' with one memo of bucket ranges: each table gets its own
+/// ranges, and the lists are those of a search without a skin.
+#[test]
+fn a_refresh_of_hashed_tables_reads_each_table_s_own_ranges() {
+    let radius = 0.1;
+    let (mut search, a, mut points) = skin_lattice(8, radius, 0.02);
+    // One particle far away: the box holds ~10¹¹ cells, so both tables hash.
+    points.push(Vec3::splat(500.0));
+    let w = search.add_set();
+    search.enable_search(a, &[a, w]).unwrap();
+    search.enable_search(w, &[a]).unwrap();
+    let wall: Vec<Vec3> = (0..64)
+        .map(|k| Vec3::new((k % 8) as f32, -1.0, (k / 8) as f32) * 0.05)
+        .collect();
+    search.update(&[&points, &wall]).unwrap();
+    for step in 0..10 {
+        // Ten particles of the lowest layer (fewer than one in sixteen) sink 1.2 cm a step
+        // towards the walls 5 cm below it.
+        for k in 0..10 {
+            points[k * 6].y -= 0.012;
+        }
+        search.update(&[&points, &wall]).unwrap();
+        let fluid = brute_force(&points, &points, radius, true, None).unwrap();
+        assert_eq!(search.neighbors(a, a).unwrap(), &fluid, "step {step}");
+        let to_wall = brute_force(&points, &wall, radius, false, None).unwrap();
+        assert_eq!(search.neighbors(a, w).unwrap(), &to_wall, "step {step}");
+    }
+    assert!(search.counts().refreshes >= 5, "{:?}", search.counts());
+}
+
+/// A fast particle that leaves the box of the last scan's grid, which a refresh searches,
+/// makes the next update scan instead; the lists stay those of a search without a skin.
+#[test]
+fn a_fast_particle_leaving_the_scanned_box_makes_a_scan() {
+    let radius = 0.1;
+    let (mut search, a, mut points) = skin_lattice(6, radius, 0.02);
+    search.update(&[&points]).unwrap();
+    let mut left_at = None;
+    for step in 0..20 {
+        // 1.5 cm a step, past half the skin: fast from the first step on.
+        points[0] -= Vec3::new(0.0, 0.015, 0.0);
+        search.update(&[&points]).unwrap();
+        let expected = brute_force(&points, &points, radius, true, None).unwrap();
+        assert_eq!(search.neighbors(a, a).unwrap(), &expected, "step {step}");
+        if search.counts().rebuilds > 1 {
+            left_at = Some(step);
+            break;
+        }
+    }
+    // The lattice's lowest layer, y = 0, is where the grid's box begins, so the particle is
+    // out of it from its first move. That move (1.5 cm) is within the skin's 2 cm: a filter.
+    // The second takes it 3 cm from where it was binned: a refresh would be due, but the
+    // particle is outside the box, so the update scans.
+    assert_eq!(left_at, Some(1));
 }
 
 #[test]

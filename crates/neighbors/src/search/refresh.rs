@@ -10,11 +10,16 @@
 //! slow particle's list is its candidates closer than the radius now (the distance test is
 //! exact for any candidate, slow or fast), united with the fast particles whose fresh lists
 //! hold it; a fast particle's list is its fresh search.
-
+//!
+//! The fresh searches read the grid as the last scan binned it, not a new binning: a slow
+//! particle lies within half the skin of where it was binned, so one closer than the radius
+//! to a fast one now was binned closer than the radius plus half the skin to it, in the
+//! scan's cells (`radius + skin` wide); the candidates found so are tested at the bare radius
+//! with the positions of now. Fast particles are binned apart, among themselves.
 use super::{keep_within, remove_sorted, NeighborSearch, Plan, Top2};
 use crate::chunks::CHUNK;
 use crate::error::SearchError;
-use crate::grid::{QueryPoint, QueryScratch};
+use crate::grid::{BucketTable, GridGeometry, QueryPoint, QueryScratch};
 use crate::list::NeighborList;
 use crate::points::distance2;
 use glam::Vec3;
@@ -67,6 +72,16 @@ impl NeighborSearch {
             // The scan checks every position and reports a non-finite one.
             return Plan::Rescan;
         }
+        // A fast particle's fresh search reads the last scan's grid, which must hold it.
+        let geometry = &self.geometry;
+        let outside = || {
+            fast.iter()
+                .zip(positions)
+                .any(|(fast, p)| fast.iter().any(|&i| !geometry.covers(p[i as usize])))
+        };
+        if outside() {
+            return Plan::Rescan;
+        }
         let n_sets = self.sets.len();
         for q in 0..n_sets {
             for (t, fast_in_t) in fast.iter().enumerate() {
@@ -96,11 +111,10 @@ impl NeighborSearch {
         Plan::Refresh
     }
 
-    /// The refresh planned by [`plan`](Self::plan): bins every set, searches the fast
-    /// particles afresh and filters everyone else's candidates. The bins are the scan's cells
-    /// (`radius + skin`), so static sets keep theirs, here and at the next scan.
+    /// The refresh planned by [`plan`](Self::plan): searches the fast particles afresh in
+    /// the last scan's grid and filters everyone else's candidates (see the module
+    /// documentation). Nothing is binned anew.
     pub(super) fn refresh(&mut self, positions: &[&[Vec3]]) -> Result<(), SearchError> {
-        self.bin_sets(positions, self.scan_radius())?;
         let n_sets = self.sets.len();
         let mut direct = std::mem::take(&mut self.direct);
         for q in 0..n_sets {
@@ -119,7 +133,7 @@ impl NeighborSearch {
                 }
                 continue;
             }
-            let fresh = self.search_fast(q, &direct, positions);
+            let fresh = self.search_fast(q, &direct, positions)?;
             for (&t, fresh) in direct.iter().zip(&fresh) {
                 self.merge_refreshed(q, t, fresh, positions);
             }
@@ -138,53 +152,111 @@ impl NeighborSearch {
         Ok(())
     }
 
-    /// The fast particles of set `q` searched afresh in each of `targets` at the bare radius
-    /// (in the scan's larger cells), as a scan without the skin would (sorted, the set's pair
-    /// filter applied): one list per target, a row per fast particle in `fast[q]`'s order.
-    fn search_fast(&self, q: usize, targets: &[usize], positions: &[&[Vec3]]) -> Vec<NeighborList> {
+    /// The fast particles of set `q` searched afresh in each of `targets` at the bare radius,
+    /// as a scan without the skin would find them (sorted, the set's pair filter applied):
+    /// one list per target, a row per fast particle in `fast[q]`'s order. Every target's slow
+    /// particles come from the last scan's grid, by where it binned them, within the radius
+    /// plus half the skin (its cells are `radius + skin` wide), then by where they are now
+    /// within the radius; `q`'s fast ones (by the plan, no other target has any) from their
+    /// own grid of where they are now.
+    fn search_fast(
+        &self,
+        q: usize,
+        targets: &[usize],
+        positions: &[&[Vec3]],
+    ) -> Result<Vec<NeighborList>, SearchError> {
         let fast = &self.fast[q];
-        let geometry = &self.geometry.with_radius(self.radius);
+        let fast_slot = &self.fast_slot[q];
+        let binned = &self.geometry;
+        // Half the skin is a little more than half the budget the plan held the slow moves
+        // to: the margin covers the rounding of the distance test.
+        let widened = binned.with_radius(self.radius + 0.5 * self.skin);
+        let radius2 = self.radius * self.radius;
         let sets = &self.sets;
         let query = positions[q];
+        let fast_positions: Vec<Vec3> = fast.iter().map(|&i| query[i as usize]).collect();
+        let among_fast = GridGeometry::enclosing(&[&fast_positions], self.radius)?;
+        let mut fast_table = BucketTable::default();
+        fast_table.rebuild(&among_fast, &fast_positions);
         let parts: Vec<Vec<(Vec<usize>, Vec<u32>)>> = fast
             .par_chunks(CHUNK)
-            .map(|chunk| {
+            .enumerate()
+            .map(|(c, chunk)| {
                 let mut out: Vec<(Vec<usize>, Vec<u32>)> =
                     targets.iter().map(|_| (Vec::new(), Vec::new())).collect();
                 let mut point = QueryPoint::default();
+                let mut fast_point = QueryPoint::default();
                 let mut scratch = QueryScratch::default();
-                for &i in chunk {
+                let (mut binned_near, mut near_now, mut fast_near) =
+                    (Vec::new(), Vec::new(), Vec::new());
+                for (k, &i) in chunk.iter().enumerate() {
                     let p = query[i as usize];
-                    geometry.query_point(p, &mut point);
+                    binned.query_point(p, &mut point);
                     for (&t, (counts, indices)) in targets.iter().zip(&mut out) {
                         let same_set = q == t;
                         let skip = if same_set { i } else { u32::MAX };
-                        let start = indices.len();
-                        let mut end = start;
+                        let mut found = 0;
                         sets[t].table.gather(
-                            geometry,
+                            &widened,
                             p,
                             &point,
                             skip,
                             &mut scratch,
-                            indices,
-                            &mut end,
+                            &mut binned_near,
+                            &mut found,
                             &crate::scan4::four_lane_range_scan,
                         );
-                        sets[t].table.sort_gathered(&mut indices[start..end]);
+                        sets[t].table.sort_gathered(&mut binned_near[..found]);
+                        if near_now.len() < found {
+                            near_now.resize(found, 0);
+                        }
+                        let kept = keep_within(
+                            p,
+                            &binned_near[..found],
+                            positions[t],
+                            radius2,
+                            &mut near_now,
+                            0,
+                        );
+                        let start = indices.len();
                         if same_set {
+                            let slow = near_now[..kept]
+                                .iter()
+                                .copied()
+                                .filter(|&j| fast_slot[j as usize] == SLOW);
+                            let mut found_fast = 0;
+                            among_fast.query_point(p, &mut fast_point);
+                            fast_table.gather(
+                                &among_fast,
+                                p,
+                                &fast_point,
+                                (c * CHUNK + k) as u32,
+                                &mut scratch,
+                                &mut fast_near,
+                                &mut found_fast,
+                                &crate::scan4::four_lane_range_scan,
+                            );
+                            let fast_found = &mut fast_near[..found_fast];
+                            for u in fast_found.iter_mut() {
+                                *u = fast[*u as usize];
+                            }
+                            fast_found.sort_unstable();
+                            merge_disjoint(slow, fast_found, indices);
+                            let mut end = indices.len();
                             if let Some(filter) = &sets[q].filter {
                                 end = remove_sorted(indices, start, end, filter.excluded(i));
                             }
+                            indices.truncate(end);
+                        } else {
+                            indices.extend_from_slice(&near_now[..kept]);
                         }
-                        indices.truncate(end);
-                        counts.push(end - start);
+                        counts.push(indices.len() - start);
                     }
                 }
                 out
             })
             .collect();
-        (0..targets.len())
+        Ok((0..targets.len())
             .map(|slot| {
                 let mut offsets = Vec::with_capacity(fast.len() + 1);
                 offsets.push(0);
@@ -198,7 +270,7 @@ impl NeighborSearch {
                 }
                 NeighborList::from_parts(offsets, indices)
             })
-            .collect()
+            .collect())
     }
 
     /// `lists[q → t]` from the candidates and the fast particles' fresh lists `fresh` (see
@@ -330,6 +402,18 @@ fn moves(positions: &[Vec3], reference: &[Vec3], half: f32) -> (Top2, Vec<u32>) 
         .fold(Top2::default(), |top, part| top.merge(part.0));
     let fast = parts.into_iter().flat_map(|part| part.1).collect();
     (top, fast)
+}
+
+/// The ascending `a` and `b`, which share no value, merged onto `out`.
+fn merge_disjoint(a: impl Iterator<Item = u32>, b: &[u32], out: &mut Vec<u32>) {
+    let mut b = b.iter().copied().peekable();
+    for x in a {
+        while let Some(y) = b.next_if(|&y| y < x) {
+            out.push(y);
+        }
+        out.push(x);
+    }
+    out.extend(b);
 }
 
 /// The ascending union of the ascending `a` and `b`, appended to `out` (each value once).
