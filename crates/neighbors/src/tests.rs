@@ -637,7 +637,11 @@ fn a_refresh_of_hashed_tables_reads_each_table_s_own_ranges() {
         let to_wall = brute_force(&points, &wall, radius, false, None).unwrap();
         assert_eq!(search.neighbors(a, w).unwrap(), &to_wall, "step {step}");
     }
-    assert!(search.counts().refreshes >= 5, "{:?}", search.counts());
+    // From the first step on, the two largest moves (two of the ten, 1.2 cm each) add up to
+    // more than the skin's 2 cm and each is past half of it, and nothing else has moved: a
+    // refresh at every one of the ten updates, and no scan after the first.
+    let counts = search.counts();
+    assert_eq!((counts.refreshes, counts.rebuilds), (10, 1), "{counts:?}");
 }
 
 /// A fast particle that leaves the box of the last scan's grid, which a refresh searches,

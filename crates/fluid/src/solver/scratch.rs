@@ -23,10 +23,13 @@ impl PairTerms {
     /// This step's records; they carry `p/ρ²` (Pa·m⁶/kg²), or `p` (Pa) with `muller`.
     pub(crate) fn update(&mut self, state: &FluidState, muller: bool) {
         self.records.resize(state.len(), ForceRecord::default());
-        self.records
+        // The records and whether every mass is the first one's, in one pass.
+        let first = state.masses.first().map(|m| m.to_bits());
+        let all_equal = self
+            .records
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, record)| {
+            .map(|(i, record)| {
                 let inv_rho = 1.0 / state.densities[i];
                 let p = state.pressures[i];
                 let q = if muller { p } else { p * inv_rho * inv_rho };
@@ -34,13 +37,10 @@ impl PairTerms {
                     position_and_pressure: state.positions[i].extend(q),
                     velocity_and_volume: state.velocities[i].extend(state.masses[i] * inv_rho),
                 };
-            });
-        self.common_mass = state.masses.first().copied().filter(|&m| {
-            state
-                .masses
-                .par_iter()
-                .all(|&other| other.to_bits() == m.to_bits())
-        });
+                Some(state.masses[i].to_bits()) == first
+            })
+            .reduce(|| true, |a, b| a && b);
+        self.common_mass = state.masses.first().copied().filter(|_| all_equal);
     }
 }
 

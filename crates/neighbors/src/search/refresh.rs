@@ -16,6 +16,7 @@
 //! to a fast one now was binned closer than the radius plus half the skin to it, in the
 //! scan's cells (`radius + skin` wide); the candidates found so are tested at the bare radius
 //! with the positions of now. Fast particles are binned apart, among themselves.
+
 use super::{keep_within, remove_sorted, NeighborSearch, Plan, Top2};
 use crate::chunks::CHUNK;
 use crate::error::SearchError;
@@ -220,10 +221,14 @@ impl NeighborSearch {
                         );
                         let start = indices.len();
                         if same_set {
-                            let slow = near_now[..kept]
-                                .iter()
-                                .copied()
-                                .filter(|&j| fast_slot[j as usize] == SLOW);
+                            // The slow ones (the fast come from their own grid), compacted in
+                            // place.
+                            let mut slow = 0;
+                            for r in 0..kept {
+                                let j = near_now[r];
+                                near_now[slow] = j;
+                                slow += usize::from(fast_slot[j as usize] == SLOW);
+                            }
                             let mut found_fast = 0;
                             among_fast.query_point(p, &mut fast_point);
                             fast_table.gather(
@@ -241,7 +246,7 @@ impl NeighborSearch {
                                 *u = fast[*u as usize];
                             }
                             fast_found.sort_unstable();
-                            merge_disjoint(slow, fast_found, indices);
+                            merge_union(&near_now[..slow], fast_found, indices);
                             let mut end = indices.len();
                             if let Some(filter) = &sets[q].filter {
                                 end = remove_sorted(indices, start, end, filter.excluded(i));
@@ -402,18 +407,6 @@ fn moves(positions: &[Vec3], reference: &[Vec3], half: f32) -> (Top2, Vec<u32>) 
         .fold(Top2::default(), |top, part| top.merge(part.0));
     let fast = parts.into_iter().flat_map(|part| part.1).collect();
     (top, fast)
-}
-
-/// The ascending `a` and `b`, which share no value, merged onto `out`.
-fn merge_disjoint(a: impl Iterator<Item = u32>, b: &[u32], out: &mut Vec<u32>) {
-    let mut b = b.iter().copied().peekable();
-    for x in a {
-        while let Some(y) = b.next_if(|&y| y < x) {
-            out.push(y);
-        }
-        out.push(x);
-    }
-    out.extend(b);
 }
 
 /// The ascending union of the ascending `a` and `b`, appended to `out` (each value once).
