@@ -391,6 +391,10 @@ fn moves(positions: &[Vec3], reference: &[Vec3], half: f32) -> (Top2, Vec<u32>) 
         .map(|(c, (positions, reference))| {
             let mut top = Top2::default();
             let mut fast = Vec::new();
+            if unmoved(positions, reference) {
+                // A static set's block (walls): no move to measure.
+                return (top, fast);
+            }
             for (k, (&a, &b)) in positions.iter().zip(reference).enumerate() {
                 let moved2 = distance2(a, b);
                 top = top.with(moved2);
@@ -409,6 +413,27 @@ fn moves(positions: &[Vec3], reference: &[Vec3], half: f32) -> (Top2, Vec<u32>) 
     (top, fast)
 }
 
+/// Whether every position of the block is bit for bit its reference (so moved by 0): one
+/// branch-free pass the compiler vectorises, tried only when the block's first particle has
+/// not moved, so that a moving set's blocks pay one comparison each. A reference comes from a
+/// scan, which fails on non-finite positions, so a block equal to it is finite.
+fn unmoved(positions: &[Vec3], reference: &[Vec3]) -> bool {
+    let same = |a: &Vec3, b: &Vec3| {
+        (a.x.to_bits() == b.x.to_bits())
+            & (a.y.to_bits() == b.y.to_bits())
+            & (a.z.to_bits() == b.z.to_bits())
+    };
+    match (positions.first(), reference.first()) {
+        (Some(a), Some(b)) if same(a, b) => positions
+            .iter()
+            .zip(reference)
+            .fold(positions.len() == reference.len(), |all, (a, b)| {
+                all & same(a, b)
+            }),
+        _ => false,
+    }
+}
+
 /// The ascending union of the ascending `a` and `b`, appended to `out` (each value once).
 fn merge_union(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
     let mut a = a.iter().copied().peekable();
@@ -420,4 +445,42 @@ fn merge_union(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
         out.push(y);
     }
     out.extend(a);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{moves, unmoved, MOVES_CHUNK};
+    use glam::Vec3;
+
+    /// A static set reads as unmoved block by block; one particle moved anywhere in a block
+    /// (first or last) makes that block measured, and `moves` then finds exactly it.
+    #[test]
+    fn only_blocks_bit_for_bit_at_their_reference_skip_the_move_pass() {
+        let n = 2 * MOVES_CHUNK + 7;
+        let reference: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(i as f32 * 0.01, -(i as f32) * 0.02, 0.5))
+            .collect();
+        assert!(unmoved(&reference, &reference));
+        let (top, fast) = moves(&reference, &reference, 0.01);
+        assert_eq!((top.first, top.second, fast.len()), (0.0, 0.0, 0));
+        for moved in [0, MOVES_CHUNK - 1, MOVES_CHUNK, n - 1] {
+            let mut positions = reference.clone();
+            positions[moved].y += 0.03;
+            let block = moved / MOVES_CHUNK * MOVES_CHUNK;
+            let end = (block + MOVES_CHUNK).min(n);
+            assert!(!unmoved(&positions[block..end], &reference[block..end]));
+            let (top, fast) = moves(&positions, &reference, 0.01);
+            assert_eq!(fast, vec![moved as u32], "particle {moved}");
+            // (y is up to 164 m: its f32 spacing there is 1.5e-5 m.)
+            assert!((top.first.sqrt() - 0.03).abs() < 1e-4 && top.second == 0.0);
+        }
+        // A sign flip of zero is a change of bits but no move: measured, and not fast.
+        let mut flipped = reference.clone();
+        flipped[3].z = -0.0;
+        let mut zero = reference.clone();
+        zero[3].z = 0.0;
+        assert!(!unmoved(&flipped, &zero));
+        let (top, fast) = moves(&flipped, &zero, 0.01);
+        assert_eq!((top.first, fast.len()), (0.0, 0));
+    }
 }
