@@ -281,6 +281,11 @@ pub(crate) struct BucketTable {
     /// every particle in place (`sorted_index[k] = k`), and a gather, which visits the cells
     /// in ascending order, finds its neighbours in ascending order.
     in_cell_order: bool,
+    /// Dense mode, once [`mark_near`](Self::mark_near) ran: `near[c]` says whether any
+    /// particle lies in the cells a query from cell `c` can reach (within [`CELLS_PER_RADIUS`]
+    /// cells along each axis), so that a query far from the set (a fluid particle far from
+    /// every wall) skips its gather. Empty otherwise.
+    near: Vec<bool>,
 }
 
 /// Most fine-cell rows a dense query scans.
@@ -491,6 +496,54 @@ impl BucketTable {
             self.rebuild_by_counting(&buckets, positions, table_len);
         }
         self.buckets = buckets;
+        self.near.clear();
+    }
+
+    /// Marks, for a dense table just rebuilt in `g`, the cells from which a query reaches
+    /// none of its particles ([`nothing_near`](Self::nothing_near)): each cell's occupancy
+    /// widened by [`CELLS_PER_RADIUS`] cells along x, then y, then z (a separable maximum, in
+    /// parallel over cells). Nothing in hashed mode. Worth it for a set that other sets search
+    /// (walls a fluid searches), not for one that only searches itself.
+    pub(crate) fn mark_near(&mut self, g: &GridGeometry) {
+        self.near.clear();
+        if self.mode != Mode::Dense {
+            return;
+        }
+        let [nx, ny, nz] = g.dims.map(|d| d as usize);
+        let mut near: Vec<bool> = self.starts.windows(2).map(|w| w[1] > w[0]).collect();
+        debug_assert_eq!(near.len(), nx * ny * nz);
+        let r = CELLS_PER_RADIUS as usize;
+        let mut widened = vec![false; near.len()];
+        // One axis at a time: `stride` between neighbours along it, `len` cells along it.
+        for (stride, len) in [(1, nx), (nx, ny), (nx * ny, nz)] {
+            let source = &near;
+            widened
+                .par_chunks_mut(TEST_BLOCK)
+                .enumerate()
+                .for_each(|(block, out)| {
+                    for (k, out) in out.iter_mut().enumerate() {
+                        let c = block * TEST_BLOCK + k;
+                        let along = (c / stride) % len;
+                        let (lo, hi) = (along.saturating_sub(r), (along + r).min(len - 1));
+                        let base = c - along * stride;
+                        *out = (lo..=hi).any(|a| source[base + a * stride]);
+                    }
+                });
+            std::mem::swap(&mut near, &mut widened);
+        }
+        self.near = near;
+    }
+
+    /// Whether [`mark_near`](Self::mark_near) has marked this binning.
+    pub(crate) fn marks_near(&self) -> bool {
+        !self.near.is_empty()
+    }
+
+    /// Whether a dense table holds no particle within reach of a query from `query`'s cell
+    /// (its gather would find nothing): false when unknown (hashed mode, or not marked).
+    #[inline]
+    pub(crate) fn nothing_near(&self, query: &QueryPoint) -> bool {
+        self.near.get(query.linear_cell) == Some(&false)
     }
 
     /// The table of `positions` in `buckets` by a stable [`counting_sort`].

@@ -455,11 +455,20 @@ impl NeighborSearch {
         let geometry = GridGeometry::enclosing(positions, radius)?;
         let same_cells = geometry.same_cells(&self.geometry);
         self.geometry = geometry;
-        for (set, p) in self.sets.iter_mut().zip(positions) {
-            // A static set (walls) in unchanged cells keeps its bins.
+        let n_sets = self.sets.len();
+        for (s, p) in positions.iter().enumerate() {
+            // A set that another searches directly gets the cells marked from which no
+            // query reaches it (most of a fluid's, for its walls): their gathers are skipped.
+            let searched_by_others = (0..n_sets)
+                .any(|q| q != s && self.searches[q * n_sets + s] && !self.transposed(q, s));
+            let set = &mut self.sets[s];
+            // A static set (walls) in unchanged cells keeps its bins (and their marks).
             if !(same_cells && set.binned && set.table.holds(p)) {
                 set.table.rebuild(&self.geometry, p);
                 set.binned = true;
+            }
+            if searched_by_others && !set.table.marks_near() {
+                set.table.mark_near(&self.geometry);
             }
             set.len = p.len();
         }
@@ -742,6 +751,14 @@ fn query_chunk_with<S: RangeScan>(
             let skip = if same_set { i } else { u32::MAX };
             let start = buffer.used;
             let mut end = start;
+            if sets[t].table.nothing_near(&point) {
+                // No particle of `t` in reach: an empty row, with nothing to sort or filter.
+                buffer.counts.push(0);
+                if let Some(kept) = exact.get_mut(slot) {
+                    kept.counts.push(0);
+                }
+                continue;
+            }
             if same_set && half_self {
                 sets[t].table.gather_forward(
                     geometry,

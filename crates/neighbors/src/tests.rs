@@ -848,3 +848,49 @@ fn refreshes_across_fluid_body_and_walls_equal_a_search_without_a_skin() {
     assert_eq!(after.rebuilds, 2);
     assert_eq!(after.refreshes, counts.refreshes);
 }
+
+/// A dense table marks exactly the cells from which a query reaches none of its particles
+/// (none within one cell along every axis), so that the grid scan may skip their gathers:
+/// checked against the cells themselves for queries all over a box whose set is a floor and
+/// one far point, and, for the skipped queries, against the brute-force distances.
+#[test]
+fn a_table_knows_the_cells_from_which_no_query_reaches_it() {
+    use crate::grid::{BucketTable, GridGeometry, QueryPoint};
+    let radius = 0.1;
+    let mut set: Vec<Vec3> = (0..400)
+        .map(|k| Vec3::new((k % 20) as f32 * 0.05, 0.0, (k / 20) as f32 * 0.05))
+        .collect();
+    set.push(Vec3::new(0.9, 0.8, 0.05));
+    let queries: Vec<Vec3> = (0..27 * 27 * 27)
+        .map(|k| Vec3::new((k % 27) as f32, ((k / 27) % 27) as f32, (k / 729) as f32) * 0.037)
+        .collect();
+    let g = GridGeometry::enclosing(&[&set, &queries], radius).unwrap();
+    let mut table = BucketTable::default();
+    table.rebuild(&g, &set);
+    let mut point = QueryPoint::default();
+    // The far corner of the queries reaches nothing, but only marked cells say so.
+    g.query_point(*queries.last().unwrap(), &mut point);
+    assert!(!table.nothing_near(&point), "unmarked cells skip nothing");
+    table.mark_near(&g);
+    assert!(table.nothing_near(&point));
+    let (mut skipped, mut reached) = (0, 0);
+    for &p in &queries {
+        g.query_point(p, &mut point);
+        let c = g.cell_of(p);
+        let reachable = set.iter().any(|&s| {
+            let d = g.cell_of(s);
+            (0..3).all(|k| (d[k] - c[k]).abs() <= 1)
+        });
+        assert_eq!(table.nothing_near(&point), !reachable, "query at {p}");
+        if reachable {
+            reached += 1;
+        } else {
+            skipped += 1;
+            assert!(set.iter().all(|&s| s.distance(p) >= radius), "query at {p}");
+        }
+    }
+    assert!(
+        skipped > 1000 && reached > 1000,
+        "{skipped} skipped, {reached} reached"
+    );
+}
