@@ -513,11 +513,18 @@ impl NeighborSearch {
                 let all = &candidates.indices()[span.clone()];
                 let rows = &offsets[first..=first + points.len()];
                 let mut write = 0;
-                for (row, &p) in rows.windows(2).zip(points) {
-                    let start = write;
-                    let row = &all[row[0] - span.start..row[1] - span.start];
-                    write = keep_within(p, row, target, radius2, out, write);
-                    buffer.counts.push((write - start) as u32);
+                if span.is_empty() {
+                    // No candidates in the whole chunk (walls far from the fluid).
+                    buffer.counts.resize(points.len(), 0);
+                } else {
+                    for (row, &p) in rows.windows(2).zip(points) {
+                        let start = write;
+                        let row = &all[row[0] - span.start..row[1] - span.start];
+                        if !row.is_empty() {
+                            write = keep_within(p, row, target, radius2, out, write);
+                        }
+                        buffer.counts.push((write - start) as u32);
+                    }
                 }
                 buffer.used = write;
             });
@@ -795,7 +802,9 @@ fn query_chunk_with<S: RangeScan>(
                 if kept.indices.len() < from + row.len() {
                     kept.indices.resize(2 * (from + row.len()), 0);
                 }
-                kept.used = keep_within(p, row, positions[t], radius2, &mut kept.indices, from);
+                if !row.is_empty() {
+                    kept.used = keep_within(p, row, positions[t], radius2, &mut kept.indices, from);
+                }
                 kept.counts.push((kept.used - from) as u32);
             }
         }
