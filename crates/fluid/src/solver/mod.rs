@@ -111,15 +111,11 @@ impl FluidSolver {
         let wall_set = search.add_set();
         search.enable_search(fluid_set, &[fluid_set, wall_set])?;
         search.enable_search(wall_set, &[wall_set])?;
-        // Walls in the cell order of the grid scans (at the support radius plus the Verlet
-        // skin, on the lattice every scan of that radius uses): every list that targets them
-        // comes out ascending (no sorting per query) and their sums read memory in order.
+        search.update(&[&[], boundary.positions()])?;
+        // Walls in the grid's cell order: every list that targets them comes out ascending
+        // (no sorting per query) and their sums read memory in order.
         let mut boundary = boundary;
-        let scan_radius = h + params.search_skin * h;
-        boundary.permute(&springsph_neighbors::cell_order_of(
-            boundary.positions(),
-            scan_radius,
-        )?)?;
+        boundary.permute(&search.cell_order(wall_set)?)?;
         search.update(&[&[], boundary.positions()])?;
         let wall_lists = search.neighbors(wall_set, wall_set)?;
         let w0 = kernels.poly6.value_r2(0.0);
