@@ -112,11 +112,7 @@ impl GridGeometry {
     /// Integer cell coordinates of a point and its position inside the cell, in `[0, 1)³`.
     #[inline(always)]
     pub(crate) fn locate(&self, p: Vec3) -> ([i64; 3], [f32; 3]) {
-        let u = [
-            (f64::from(p.x) - self.origin[0]) * self.inv_cell,
-            (f64::from(p.y) - self.origin[1]) * self.inv_cell,
-            (f64::from(p.z) - self.origin[2]) * self.inv_cell,
-        ];
+        let u = self.cell_units(p);
         let c = [
             floor_non_negative(u[0]),
             floor_non_negative(u[1]),
@@ -214,22 +210,24 @@ impl GridGeometry {
     /// Whether `p` lies inside the grid's cells (its bounding box, snapped out to whole
     /// cells), where [`query_point`](Self::query_point) may be asked about it.
     pub(crate) fn covers(&self, p: Vec3) -> bool {
-        let u = [
+        let u = self.cell_units(p);
+        (0..3).all(|k| u[k] >= 0.0 && u[k] < self.dims[k] as f64)
+    }
+
+    /// `p`'s coordinates from the origin, in cells (exact in `f64`).
+    #[inline(always)]
+    fn cell_units(&self, p: Vec3) -> [f64; 3] {
+        [
             (f64::from(p.x) - self.origin[0]) * self.inv_cell,
             (f64::from(p.y) - self.origin[1]) * self.inv_cell,
             (f64::from(p.z) - self.origin[2]) * self.inv_cell,
-        ];
-        (0..3).all(|k| u[k] >= 0.0 && u[k] < self.dims[k] as f64)
+        ]
     }
 
     /// Integer cell coordinates of a point.
     #[inline(always)]
     pub(crate) fn cell_of(&self, p: Vec3) -> [i64; 3] {
-        [
-            floor_non_negative((f64::from(p.x) - self.origin[0]) * self.inv_cell) as i64,
-            floor_non_negative((f64::from(p.y) - self.origin[1]) * self.inv_cell) as i64,
-            floor_non_negative((f64::from(p.z) - self.origin[2]) * self.inv_cell) as i64,
-        ]
+        self.cell_units(p).map(|u| floor_non_negative(u) as i64)
     }
 }
 

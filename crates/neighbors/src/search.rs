@@ -520,9 +520,7 @@ impl NeighborSearch {
                     for (row, &p) in rows.windows(2).zip(points) {
                         let start = write;
                         let row = &all[row[0] - span.start..row[1] - span.start];
-                        if !row.is_empty() {
-                            write = keep_within(p, row, target, radius2, out, write);
-                        }
+                        write = keep_within(p, row, target, radius2, out, write);
                         buffer.counts.push((write - start) as u32);
                     }
                 }
@@ -802,9 +800,7 @@ fn query_chunk_with<S: RangeScan>(
                 if kept.indices.len() < from + row.len() {
                     kept.indices.resize(2 * (from + row.len()), 0);
                 }
-                if !row.is_empty() {
-                    kept.used = keep_within(p, row, positions[t], radius2, &mut kept.indices, from);
-                }
+                kept.used = keep_within(p, row, positions[t], radius2, &mut kept.indices, from);
                 kept.counts.push((kept.used - from) as u32);
             }
         }
@@ -812,11 +808,30 @@ fn query_chunk_with<S: RangeScan>(
 }
 
 /// Copies the candidates `row` strictly closer than `√radius2` to `p` into `out` from
-/// `write` on, in order; returns the new end. Compiled for AVX2 too and run so where the
+/// `write` on, in order; returns the new end. An empty row (a wall far from the fluid, in
+/// most of the walls' rows) returns at once, without the call through the processor's
+/// dispatch.
+#[inline(always)]
+fn keep_within(
+    p: Vec3,
+    row: &[u32],
+    target: &[Vec3],
+    radius2: f32,
+    out: &mut [u32],
+    write: usize,
+) -> usize {
+    if row.is_empty() {
+        write
+    } else {
+        keep_within_dispatched(p, row, target, radius2, out, write)
+    }
+}
+
+/// [`keep_within`] for a non-empty row. Compiled for AVX2 too and run so where the
 /// processor has it (picked once, at run time): eight candidates at a time there
 /// (`scan8::keep_within_avx2`), one by one elsewhere, the same lists.
 #[multiversion::multiversion(targets("x86_64+avx+avx2+popcnt"))]
-fn keep_within(
+fn keep_within_dispatched(
     p: Vec3,
     row: &[u32],
     target: &[Vec3],

@@ -463,6 +463,24 @@ fn skin_lattice(side: usize, radius: f32, skin: f32) -> (NeighborSearch, SetId, 
     (search, a, points)
 }
 
+/// Adds to `search` a static wall set, a `side × side` square of spacing 0.05 m at a height
+/// of `y_spacings` spacings, which searches set `a` and is searched by it (`a` also searching
+/// itself).
+fn add_wall_square(
+    search: &mut NeighborSearch,
+    a: SetId,
+    side: usize,
+    y_spacings: f32,
+) -> (SetId, Vec<Vec3>) {
+    let w = search.add_set();
+    search.enable_search(a, &[a, w]).unwrap();
+    search.enable_search(w, &[a]).unwrap();
+    let wall = (0..side * side)
+        .map(|k| Vec3::new((k % side) as f32, y_spacings, (k / side) as f32) * 0.05)
+        .collect();
+    (w, wall)
+}
+
 /// Moves whose two largest add up to less than the skin reuse the candidate lists; once they
 /// reach it, the grid is scanned again.
 #[test]
@@ -567,12 +585,7 @@ fn the_search_says_before_an_update_whether_it_scans() {
 fn a_few_fast_particles_refresh_the_lists_without_a_rescan() {
     let radius = 0.1;
     let (mut search, a, mut points) = skin_lattice(10, radius, 0.02);
-    let w = search.add_set();
-    search.enable_search(a, &[a, w]).unwrap();
-    search.enable_search(w, &[a]).unwrap();
-    let wall: Vec<Vec3> = (0..100)
-        .map(|k| Vec3::new((k % 10) as f32, -5.0, (k / 10) as f32) * 0.05)
-        .collect();
+    let (w, wall) = add_wall_square(&mut search, a, 10, -5.0);
     let check = |search: &NeighborSearch, points: &[Vec3]| {
         let fluid = brute_force(points, points, radius, true, None).unwrap();
         assert_eq!(search.neighbors(a, a).unwrap(), &fluid);
@@ -618,12 +631,7 @@ fn a_refresh_of_hashed_tables_reads_each_table_s_own_ranges() {
     let (mut search, a, mut points) = skin_lattice(8, radius, 0.02);
     // One particle far away: the box holds ~10¹¹ cells, so both tables hash.
     points.push(Vec3::splat(500.0));
-    let w = search.add_set();
-    search.enable_search(a, &[a, w]).unwrap();
-    search.enable_search(w, &[a]).unwrap();
-    let wall: Vec<Vec3> = (0..64)
-        .map(|k| Vec3::new((k % 8) as f32, -1.0, (k / 8) as f32) * 0.05)
-        .collect();
+    let (w, wall) = add_wall_square(&mut search, a, 8, -1.0);
     search.update(&[&points, &wall]).unwrap();
     for step in 0..10 {
         // Ten particles of the lowest layer (fewer than one in sixteen) sink 1.2 cm a step

@@ -359,10 +359,8 @@ impl NeighborSearch {
                         write += row.len();
                     } else {
                         let added = added(i);
-                        let row = candidates.neighbors(i);
-                        if !row.is_empty() {
-                            write = keep_within(p, row, target, radius2, out, write);
-                        }
+                        write =
+                            keep_within(p, candidates.neighbors(i), target, radius2, out, write);
                         // The fast ones near `i` that its candidates did not already give.
                         let kept = &out[start..write];
                         if added.iter().any(|u| kept.binary_search(u).is_err()) {
