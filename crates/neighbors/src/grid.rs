@@ -5,6 +5,8 @@ use crate::points::{first_non_finite, TEST_BLOCK};
 use glam::Vec3;
 use rayon::prelude::*;
 
+mod near;
+
 /// Cells per search radius along an axis. One: cells a radius wide, up to 9 rows of 3 cells
 /// per query. The code takes any value: with 2 (half-radius cells, up to 25 rows of 5, about
 /// half the candidates) the neighbour bench was 2–12 % faster, but whole steps were slower
@@ -495,53 +497,6 @@ impl BucketTable {
         }
         self.buckets = buckets;
         self.near.clear();
-    }
-
-    /// Marks, for a dense table just rebuilt in `g`, the cells from which a query reaches
-    /// none of its particles ([`nothing_near`](Self::nothing_near)): each cell's occupancy
-    /// widened by [`CELLS_PER_RADIUS`] cells along x, then y, then z (a separable maximum, in
-    /// parallel over cells). Nothing in hashed mode. Worth it for a set that other sets search
-    /// (walls a fluid searches), not for one that only searches itself.
-    pub(crate) fn mark_near(&mut self, g: &GridGeometry) {
-        self.near.clear();
-        if self.mode != Mode::Dense {
-            return;
-        }
-        let [nx, ny, nz] = g.dims.map(|d| d as usize);
-        let mut near: Vec<bool> = self.starts.windows(2).map(|w| w[1] > w[0]).collect();
-        debug_assert_eq!(near.len(), nx * ny * nz);
-        let r = CELLS_PER_RADIUS as usize;
-        let mut widened = vec![false; near.len()];
-        // One axis at a time: `stride` between neighbours along it, `len` cells along it.
-        for (stride, len) in [(1, nx), (nx, ny), (nx * ny, nz)] {
-            let source = &near;
-            widened
-                .par_chunks_mut(TEST_BLOCK)
-                .enumerate()
-                .for_each(|(block, out)| {
-                    for (k, out) in out.iter_mut().enumerate() {
-                        let c = block * TEST_BLOCK + k;
-                        let along = (c / stride) % len;
-                        let (lo, hi) = (along.saturating_sub(r), (along + r).min(len - 1));
-                        let base = c - along * stride;
-                        *out = (lo..=hi).any(|a| source[base + a * stride]);
-                    }
-                });
-            std::mem::swap(&mut near, &mut widened);
-        }
-        self.near = near;
-    }
-
-    /// Whether [`mark_near`](Self::mark_near) has marked this binning.
-    pub(crate) fn marks_near(&self) -> bool {
-        !self.near.is_empty()
-    }
-
-    /// Whether a dense table holds no particle within reach of a query from `query`'s cell
-    /// (its gather would find nothing): false when unknown (hashed mode, or not marked).
-    #[inline]
-    pub(crate) fn nothing_near(&self, query: &QueryPoint) -> bool {
-        self.near.get(query.linear_cell) == Some(&false)
     }
 
     /// The table of `positions` in `buckets` by a stable [`counting_sort`].

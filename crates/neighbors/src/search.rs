@@ -853,40 +853,6 @@ fn keep_within_dispatched(
     }
 }
 
-/// The two largest squared moves seen (0 when fewer). Order-independent, so a parallel
-/// reduction gives the same result for any split.
-#[derive(Debug, Clone, Copy, Default)]
-struct Top2 {
-    first: f32,
-    second: f32,
-}
-
-impl Top2 {
-    #[inline]
-    fn with(self, value: f32) -> Self {
-        // A NaN move (a non-finite position) counts as infinite: it forces the scan, which
-        // reports the position.
-        let value = if value.is_nan() { f32::INFINITY } else { value };
-        if value > self.first {
-            Self {
-                first: value,
-                second: self.first,
-            }
-        } else if value > self.second {
-            Self {
-                first: self.first,
-                second: value,
-            }
-        } else {
-            self
-        }
-    }
-
-    fn merge(self, other: Self) -> Self {
-        self.with(other.first).with(other.second)
-    }
-}
-
 /// Removes from `buf[start..end]` (sorted ascending) every value of `excluded` (sorted
 /// ascending), compacting in place; returns the new end. A branch-free two-pointer merge: each
 /// step advances the list, the exclusions, or both.

@@ -17,7 +17,7 @@
 //! scan's cells (`radius + skin` wide); the candidates found so are tested at the bare radius
 //! with the positions of now. Fast particles are binned apart, among themselves.
 
-use super::{keep_within, remove_sorted, NeighborSearch, Plan, Top2};
+use super::{keep_within, remove_sorted, NeighborSearch, Plan};
 use crate::chunks::CHUNK;
 use crate::error::SearchError;
 use crate::grid::{BucketTable, GridGeometry, QueryPoint, QueryScratch};
@@ -375,6 +375,40 @@ impl NeighborSearch {
                 buffer.used = write;
             });
         self.assemble_list(q, t, n_chunks, query.len());
+    }
+}
+
+/// The two largest squared moves seen (0 when fewer). Order-independent, so a parallel
+/// reduction gives the same result for any split.
+#[derive(Debug, Clone, Copy, Default)]
+struct Top2 {
+    first: f32,
+    second: f32,
+}
+
+impl Top2 {
+    #[inline]
+    fn with(self, value: f32) -> Self {
+        // A NaN move (a non-finite position) counts as infinite: it forces the scan, which
+        // reports the position.
+        let value = if value.is_nan() { f32::INFINITY } else { value };
+        if value > self.first {
+            Self {
+                first: value,
+                second: self.first,
+            }
+        } else if value > self.second {
+            Self {
+                first: self.first,
+                second: value,
+            }
+        } else {
+            self
+        }
+    }
+
+    fn merge(self, other: Self) -> Self {
+        self.with(other.first).with(other.second)
     }
 }
 
