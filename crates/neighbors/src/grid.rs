@@ -723,7 +723,7 @@ impl BucketTable {
 const MAX_RANGES: usize = 27;
 
 /// Entries a range scan may write past its returned end (scratch the caller provides).
-pub(crate) const SCAN_SLACK: usize = 8;
+pub(crate) const SCAN_SLACK: usize = 16;
 
 /// One query point against one table: what a range scan reads.
 #[derive(Clone, Copy)]

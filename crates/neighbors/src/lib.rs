@@ -72,6 +72,8 @@ mod grid;
 mod list;
 mod permutation;
 mod points;
+#[cfg(target_arch = "x86_64")]
+mod scan16;
 mod scan4;
 #[cfg(target_arch = "x86_64")]
 mod scan8;

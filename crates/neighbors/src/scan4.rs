@@ -1,6 +1,6 @@
 //! The portable distance test of a candidate range, four candidates at a time in `Vec4`
 //! lanes (SSE2 on baseline x86-64): the range scan every processor runs, and the tail of the
-//! eight-lane one in `scan8.rs`.
+//! eight- and sixteen-lane ones in `scan8.rs` and `scan16.rs`.
 
 use crate::grid::RangeQuery;
 use crate::points::distance2;
@@ -95,6 +95,67 @@ pub(crate) mod tests {
             points.iter().map(|q| q.y).collect(),
             points.iter().map(|q| q.z).collect(),
         ]
+    }
+
+    /// A wide range scan's test case: candidates on the sphere of `radius` around `p` (as
+    /// [`sphere_candidates`]), split into ranges at the sorted `cuts` (some empty, the last
+    /// reaching the arrays' end), with ids `3 k mod id_modulus` (repeats, `skip` among them
+    /// or not), and what the one-pair test keeps of them.
+    pub(crate) struct RangeCase {
+        pub(crate) p: Vec3,
+        pub(crate) radius2: f32,
+        pub(crate) skip: u32,
+        pub(crate) ranges: Vec<(usize, usize)>,
+        pub(crate) ids: Vec<u32>,
+        pub(crate) xyz: [Vec<f32>; 3],
+        pub(crate) expected: Vec<u32>,
+    }
+
+    impl RangeCase {
+        pub(crate) fn new(
+            p: Vec3,
+            radius: f32,
+            dirs: &[([f32; 3], i32)],
+            cuts: Vec<usize>,
+            skip: u32,
+            id_modulus: u32,
+        ) -> Self {
+            let points = sphere_candidates(p, radius, dirs);
+            let n = points.len();
+            let mut cuts: Vec<usize> = cuts.into_iter().map(|c| c.min(n)).collect();
+            cuts.push(0);
+            cuts.push(n);
+            cuts.sort_unstable();
+            let ranges: Vec<(usize, usize)> = cuts.windows(2).map(|w| (w[0], w[1])).collect();
+            let ids: Vec<u32> = (0..n as u32).map(|k| k * 3 % id_modulus).collect();
+            let radius2 = radius * radius;
+            let expected = ranges
+                .iter()
+                .flat_map(|&(s, e)| s..e)
+                .filter(|&k| distance2(p, points[k]) < radius2 && ids[k] != skip)
+                .map(|k| ids[k])
+                .collect();
+            Self {
+                p,
+                radius2,
+                skip,
+                ranges,
+                ids,
+                xyz: by_axis(&points),
+                expected,
+            }
+        }
+
+        /// The scan's query over the case's arrays.
+        pub(crate) fn query(&self) -> RangeQuery<'_> {
+            RangeQuery {
+                p: self.p,
+                radius2: self.radius2,
+                skip: self.skip,
+                xyz: [&self.xyz[0], &self.xyz[1], &self.xyz[2]],
+                ids: &self.ids,
+            }
+        }
     }
 
     /// The one-pair form `scan_range` must equal, candidate for candidate.

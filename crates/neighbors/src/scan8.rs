@@ -49,6 +49,8 @@ const PACK: [[u32; LANES]; 256] = {
 };
 
 /// Eight consecutive values from `values[k..]` as one register.
+// A build with AVX-512 everywhere scans by sixteen lanes (`scan16.rs`) and never by eight.
+#[cfg_attr(target_feature = "avx512f", allow(dead_code))]
 #[inline(always)]
 fn load8(values: &[f32], k: usize) -> __m256 {
     let lanes: [f32; LANES] = values[k..k + LANES].try_into().expect("eight values");
@@ -67,6 +69,7 @@ fn load8_ids(ids: &[u32], k: usize) -> __m256i {
 /// (whose lanes it masks off) and writes [`LANES`] entries at the cursor, so `room` needs
 /// [`SCAN_SLACK`] entries past the candidates. The last candidates of the arrays, where eight
 /// cannot be loaded, go through the four-lane [`scan_range`].
+#[cfg_attr(target_feature = "avx512f", allow(dead_code))]
 #[target_feature(enable = "avx,avx2,popcnt")]
 #[inline]
 pub(crate) fn scan_ranges_avx2(
@@ -258,7 +261,7 @@ mod tests {
     use crate::grid::{RangeQuery, SCAN_SLACK};
     use crate::points::distance2;
     use crate::scan4::four_lane_range_scan;
-    use crate::scan4::tests::{by_axis, sphere_candidates};
+    use crate::scan4::tests::{sphere_candidates, RangeCase};
     use glam::Vec3;
     use proptest::prelude::*;
 
@@ -367,37 +370,15 @@ mod tests {
             cuts in prop::collection::vec(0usize..70, 0..8),
             skip in 0u32..80,
         ) {
-            let p = Vec3::from_array(centre);
-            let points = sphere_candidates(p, radius, &dirs);
-            let n = points.len();
-            // Ranges between sorted cut points, the last one reaching the end.
-            let mut cuts: Vec<usize> = cuts.into_iter().map(|c| c.min(n)).collect();
-            cuts.push(0);
-            cuts.push(n);
-            cuts.sort_unstable();
-            let ranges: Vec<(usize, usize)> = cuts.windows(2).map(|w| (w[0], w[1])).collect();
-            let ids: Vec<u32> = (0..n as u32).map(|k| k * 3 % 80).collect();
-            let xyz = by_axis(&points);
-            let query = RangeQuery {
-                p,
-                radius2: radius * radius,
-                skip,
-                xyz: [&xyz[0], &xyz[1], &xyz[2]],
-                ids: &ids,
-            };
-            let expected: Vec<u32> = ranges
-                .iter()
-                .flat_map(|&(s, e)| s..e)
-                .filter(|&k| distance2(p, points[k]) < radius * radius && ids[k] != skip)
-                .map(|k| ids[k])
-                .collect();
+            let case = RangeCase::new(Vec3::from_array(centre), radius, &dirs, cuts, skip, 80);
+            let (n, query, ranges, expected) = (case.ids.len(), case.query(), &case.ranges, &case.expected);
             let mut four = vec![u32::MAX; n + SCAN_SLACK];
-            let kept = four_lane_range_scan(&query, &ranges, &mut four);
+            let kept = four_lane_range_scan(&query, ranges, &mut four);
             prop_assert_eq!(&four[..kept], &expected[..]);
             // A sentinel after the slack must survive.
             let mut eight = vec![u32::MAX; n + SCAN_SLACK + 1];
             let (room, sentinel) = eight.split_at_mut(n + SCAN_SLACK);
-            if let Some(kept) = eight_lane_scan(&query, &ranges, room) {
+            if let Some(kept) = eight_lane_scan(&query, ranges, room) {
                 prop_assert_eq!(&room[..kept], &expected[..]);
             }
             prop_assert_eq!(sentinel[0], u32::MAX);

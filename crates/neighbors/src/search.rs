@@ -688,6 +688,22 @@ fn half_self_scan_pays() -> bool {
     }
 }
 
+/// A range scan picked at run time for code not compiled per processor (the refresh's
+/// fresh searches): sixteen lanes where the processor has AVX-512F, else four; the same
+/// lists. The wide scan is a call, not inlined, once per query point.
+pub(super) fn detected_range_scan() -> impl RangeScan + Copy {
+    #[cfg(target_arch = "x86_64")]
+    let wide = std::arch::is_x86_feature_detected!("avx512f");
+    move |query: &RangeQuery<'_>, ranges: &[(usize, usize)], room: &mut [u32]| {
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            // SAFETY: the processor has AVX-512F, detected above.
+            return unsafe { crate::scan16::scan_ranges_avx512(query, ranges, room) };
+        }
+        crate::scan4::four_lane_range_scan(query, ranges, room)
+    }
+}
+
 /// What every chunk of one query set's scan reads.
 struct QueryJob<'a> {
     q: usize,
@@ -701,11 +717,21 @@ struct QueryJob<'a> {
 }
 
 /// The scan of chunk `c` of the query set (its particles `points`) into `chunk`'s buffers,
-/// compiled for AVX2 too and run so where the processor has it (picked once, at run time),
-/// with the eight-lane range scan there and the four-lane one elsewhere: the same lists.
-#[multiversion::multiversion(targets("x86_64+avx+avx2+popcnt"))]
+/// compiled for AVX-512 and for AVX2 too and run so where the processor has them (picked
+/// once, at run time), with the sixteen- or eight-lane range scan there and the four-lane one
+/// elsewhere: the same lists.
+#[multiversion::multiversion(targets("x86_64+avx+avx2+avx512f+popcnt", "x86_64+avx+avx2+popcnt"))]
 fn query_chunk(job: &QueryJob<'_>, c: usize, chunk: &mut ChunkSet, points: &[Vec3]) {
     multiversion::target::match_target! {
+        "x86_64+avx+avx2+avx512f+popcnt" => {
+            let range_scan = |query: &RangeQuery<'_>, ranges: &[(usize, usize)], room: &mut [u32]| {
+                // SAFETY: as below, with AVX-512F.
+                #[allow(unused_unsafe)]
+                let kept = unsafe { crate::scan16::scan_ranges_avx512(query, ranges, room) };
+                kept
+            };
+            query_chunk_with(job, c, chunk, points, &range_scan);
+        }
         "x86_64+avx+avx2+popcnt" => {
             let range_scan = |query: &RangeQuery<'_>, ranges: &[(usize, usize)], room: &mut [u32]| {
                 // SAFETY: this arm is compiled only where AVX, AVX2 and POPCNT are enabled:

@@ -70,7 +70,7 @@ impl RunSink for PictureSink {
         let Some(settings) = settings(run) else {
             return Ok(());
         };
-        let due = frame.index % stride(run, settings) == 0 || frame.last;
+        let due = frame.index.is_multiple_of(stride(run, settings)) || frame.last;
         if !due || self.pictures.len() >= settings.pictures as usize {
             return Ok(());
         }

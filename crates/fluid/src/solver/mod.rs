@@ -393,7 +393,7 @@ impl FluidSolver {
             ];
             self.search.next_update_scans(&sets[..set_count])?
         } else {
-            self.steps > 0 && self.steps % interval == 0
+            self.steps > 0 && self.steps.is_multiple_of(interval)
         };
         if reorder {
             // From the positions alone, not from the search's binning, which is as old as its

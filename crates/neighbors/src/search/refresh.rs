@@ -179,6 +179,7 @@ impl NeighborSearch {
         let among_fast = GridGeometry::enclosing(&[&fast_positions], self.radius)?;
         let mut fast_table = BucketTable::default();
         fast_table.rebuild(&among_fast, &fast_positions);
+        let range_scan = super::detected_range_scan();
         let parts: Vec<Vec<(Vec<usize>, Vec<u32>)>> = fast
             .par_chunks(CHUNK)
             .enumerate()
@@ -205,7 +206,7 @@ impl NeighborSearch {
                             &mut scratch,
                             &mut binned_near,
                             &mut found,
-                            &crate::scan4::four_lane_range_scan,
+                            &range_scan,
                         );
                         sets[t].table.sort_gathered(&mut binned_near[..found]);
                         if near_now.len() < found {
@@ -239,7 +240,7 @@ impl NeighborSearch {
                                 &mut scratch,
                                 &mut fast_near,
                                 &mut found_fast,
-                                &crate::scan4::four_lane_range_scan,
+                                &range_scan,
                             );
                             let fast_found = &mut fast_near[..found_fast];
                             for u in fast_found.iter_mut() {
