@@ -61,6 +61,12 @@ impl NeighborList {
         &self.indices
     }
 
+    /// Replaces every neighbour index `j` by `f(j)`, in parallel (an increasing `f` keeps the
+    /// rows ascending).
+    pub(crate) fn map_indices(&mut self, f: impl Fn(u32) -> u32 + Sync) {
+        self.indices.par_iter_mut().for_each(|j| *j = f(*j));
+    }
+
     /// Total number of (query, neighbour) pairs.
     pub fn pair_count(&self) -> usize {
         self.indices.len()

@@ -78,9 +78,8 @@ pub struct NeighborSearch {
     fast: Vec<Vec<u32>>,
     /// Per set: each particle's position in `fast`, or `u32::MAX` for a slow one.
     fast_slot: Vec<Vec<u32>>,
-    /// Scratch of a refresh: for each slow particle, the fast ones found near it (CSR).
-    extra_starts: Vec<usize>,
-    extras: Vec<u32>,
+    /// Scratch of a refresh: for each particle, the fast ones whose fresh lists hold it.
+    extras: NeighborList,
 }
 
 /// What an update with a valid skin does (chosen by `plan`, in `search/refresh.rs`).
@@ -148,8 +147,7 @@ impl NeighborSearch {
             prepared: None,
             fast: Vec::new(),
             fast_slot: Vec::new(),
-            extra_starts: Vec::new(),
-            extras: Vec::new(),
+            extras: NeighborList::default(),
         })
     }
 

@@ -288,37 +288,15 @@ impl NeighborSearch {
         let n_chunks = self.one_buffer_chunks(query.len());
         let fast = &self.fast[q];
         let fast_slot = &self.fast_slot[q];
-        // The fast particles u whose fresh lists hold slow particle i, for each i of a
-        // self-search: `extras[extra_starts[i]..extra_starts[i + 1]]`, ascending (a counting
-        // sort over i, with u read in ascending order).
-        let (extra_starts, extras) = (&mut self.extra_starts, &mut self.extras);
-        extra_starts.clear();
-        extras.clear();
+        // The fast particles u whose fresh lists hold particle i, for each i of a
+        // self-search (read for the slow ones only): the transpose of the fresh lists, in
+        // parallel, its rows' fast slots mapped to the particles, ascending as `fast` is.
+        let extras = &mut self.extras;
         if same_set {
-            extra_starts.resize(query.len() + 1, 0);
-            for &i in fresh.indices() {
-                if fast_slot[i as usize] == SLOW {
-                    extra_starts[i as usize + 1] += 1;
-                }
-            }
-            for i in 0..query.len() {
-                extra_starts[i + 1] += extra_starts[i];
-            }
-            extras.resize(extra_starts[query.len()], 0);
-            for (k, &u) in fast.iter().enumerate() {
-                for &i in fresh.neighbors(k) {
-                    if fast_slot[i as usize] == SLOW {
-                        let slot = &mut extra_starts[i as usize];
-                        extras[*slot] = u;
-                        *slot += 1;
-                    }
-                }
-            }
-            // Each start was advanced to its row's end: shift back.
-            extra_starts.copy_within(0..query.len(), 1);
-            extra_starts[0] = 0;
+            extras.transpose_from(fresh, query.len());
+            extras.map_indices(|k| fast[k as usize]);
         }
-        let (extra_starts, extras) = (&self.extra_starts, &self.extras);
+        let extras = &self.extras;
         let radius2 = self.radius * self.radius;
         let candidates = &self.candidates[q * n_sets + t];
         self.chunks[..n_chunks]
@@ -331,9 +309,10 @@ impl NeighborSearch {
                 let first = c * CHUNK;
                 let rows = first..first + points.len();
                 let added = |i: usize| -> &[u32] {
-                    match extra_starts.get(i..i + 2) {
-                        Some(&[a, b]) => &extras[a..b],
-                        _ => &[],
+                    if same_set {
+                        extras.neighbors(i)
+                    } else {
+                        &[]
                     }
                 };
                 // Room for every row at its longest: a fresh list, or all the candidates and
