@@ -310,3 +310,42 @@ fn a_free_falling_block_trades_potential_for_kinetic_energy() {
     );
     assert!(now.kinetic_energy > 0.0 && now.potential_energy < start.potential_energy);
 }
+
+/// The step's own largest speed is the largest `|v|` of the velocities it left, bit for bit,
+/// with WCSPH and IISPH, and a restore recomputes it from the restored velocities.
+#[test]
+fn the_last_steps_max_speed_is_the_largest_speed_it_left() {
+    let largest = |solver: &FluidSolver| {
+        solver
+            .state()
+            .velocities()
+            .iter()
+            .map(|v| v.length())
+            .fold(0.0f32, f32::max)
+    };
+    for iisph in [false, true] {
+        let mut solver = free_blob_solver(11, 0.5, 0.01);
+        if iisph {
+            let mut params = solver.params().clone();
+            params.solver = PressureSolver::iisph();
+            solver = FluidSolver::new(params, solver.state().clone(), Boundary::empty()).unwrap();
+        }
+        assert_eq!(solver.last_step_max_speed(), 0.0);
+        let snapshot = solver.snapshot();
+        for _ in 0..5 {
+            solver.step().unwrap();
+            let speed = solver.last_step_max_speed();
+            assert!(speed > 0.0);
+            assert_eq!(
+                speed.to_bits(),
+                largest(&solver).to_bits(),
+                "iisph: {iisph}"
+            );
+        }
+        solver.restore(&snapshot).unwrap();
+        assert_eq!(
+            solver.last_step_max_speed().to_bits(),
+            largest(&solver).to_bits()
+        );
+    }
+}

@@ -386,12 +386,18 @@ fn too_fast(sim: &Simulation, limit: f32) -> Option<Failure> {
             .map(|(v, &id)| (v.length(), id))
             .fold((0.0f32, 0u32), |a, b| if b.0 > a.0 { b } else { a })
     };
-    let fluid = sim.fluid().state();
+    // The fluid's step found its largest speed: the particle is looked for only past the
+    // limit.
+    let fluid = (sim.fluid().last_step_max_speed() > limit).then(|| {
+        let state = sim.fluid().state();
+        ("fluid", fastest(state.velocities(), state.ids()))
+    });
     let bodies = sim
         .bodies()
         .iter()
         .map(|b| ("body", fastest(b.state().velocities(), b.state().ids())));
-    std::iter::once(("fluid", fastest(fluid.velocities(), fluid.ids())))
+    fluid
+        .into_iter()
         .chain(bodies)
         .find(|(_, (speed, _))| *speed > limit)
         .map(|(kind, (speed, id))| Failure {

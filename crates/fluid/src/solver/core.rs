@@ -72,6 +72,8 @@ pub struct FluidSolver {
     pub(super) steps: u64,
     pub(super) phase_times: PhaseTimes,
     pub(super) iisph: IisphScratch,
+    /// The largest particle speed (m/s) as the last step (or restore) left the velocities.
+    pub(super) last_step_max_speed: f32,
 }
 
 impl FluidSolver {
@@ -235,8 +237,9 @@ pub(super) fn max_length(values: &[Vec3]) -> f32 {
 ///
 /// With `damping > 0` (1/s) the new velocity is also multiplied by `1/(1 + damping·dt)`
 /// (implicit drag, stable for any step): a settling aid, zero by default.
-/// Returns whether every new position and velocity is finite (the same pass checks them).
-pub(super) fn integrate(state: &mut FluidState, dt: f32, damping: f32) -> bool {
+/// Returns whether every new position and velocity is finite, and the largest new `|v|²`
+/// (m²/s²; a maximum, so independent of thread count): the same pass finds both.
+pub(super) fn integrate(state: &mut FluidState, dt: f32, damping: f32) -> (bool, f32) {
     let keep = 1.0 / (1.0 + damping * dt);
     state
         .velocities
@@ -247,7 +250,7 @@ pub(super) fn integrate(state: &mut FluidState, dt: f32, damping: f32) -> bool {
         .map(|((v, x), a)| {
             *v = (*v + *a * dt) * keep;
             *x += *v * dt;
-            x.is_finite() & v.is_finite()
+            (x.is_finite() & v.is_finite(), v.length_squared())
         })
-        .reduce(|| true, |a, b| a & b)
+        .reduce(|| (true, 0.0), |a, b| (a.0 & b.0, a.1.max(b.1)))
 }

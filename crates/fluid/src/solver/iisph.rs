@@ -184,7 +184,8 @@ impl FluidSolver {
             &cubic,
         )?;
         lap.lap(&mut self.phase_times.forces);
-        let finite = integrate(&mut self.state, dt, self.velocity_damping);
+        let (finite, max_speed2) = integrate(&mut self.state, dt, self.velocity_damping);
+        self.last_step_max_speed = max_speed2.sqrt();
         self.time += f64::from(dt);
         self.steps += 1;
         self.iisph = scratch;

@@ -155,6 +155,7 @@ impl FluidSolver {
             steps: 0,
             phase_times: PhaseTimes::default(),
             iisph: IisphScratch::default(),
+            last_step_max_speed: 0.0,
         })
     }
 
@@ -310,6 +311,14 @@ impl FluidSolver {
     /// Wall particle pressures (Pa, never negative) from the last step.
     pub fn wall_pressures(&self) -> &[f32] {
         &self.wall_pressures
+    }
+
+    /// The largest particle speed (m/s) as the last [`step`](Self::step) left the velocities
+    /// (or [`restore`](Self::restore) put them back; 0 before either), found by the step's own
+    /// integration pass. Velocities changed since through [`state_mut`](Self::state_mut), and
+    /// particles added since, are not in it.
+    pub fn last_step_max_speed(&self) -> f32 {
+        self.last_step_max_speed
     }
 
     /// Simulated time (s).
@@ -533,6 +542,7 @@ impl FluidSolver {
         self.time = snapshot.time;
         self.steps = snapshot.steps;
         self.velocity_damping = snapshot.velocity_damping;
+        self.last_step_max_speed = max_length(&self.state.velocities);
         self.state.validate()?;
         self.check_finite()
     }

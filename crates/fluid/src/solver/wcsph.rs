@@ -83,7 +83,8 @@ impl FluidSolver {
         self.compute_partner_forces(partners.as_ref(), FluidPairs::Wcsph, &gradient)?;
         lap.lap(&mut self.phase_times.forces);
         let (dt, limit) = self.choose_dt();
-        let finite = integrate(&mut self.state, dt, self.velocity_damping);
+        let (finite, max_speed2) = integrate(&mut self.state, dt, self.velocity_damping);
+        self.last_step_max_speed = max_speed2.sqrt();
         self.time += f64::from(dt);
         self.steps += 1;
         if !finite {
